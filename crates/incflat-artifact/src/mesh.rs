@@ -1,0 +1,116 @@
+//! `MESH`: the validated, cleaned input mesh written by `mesh-io`.
+//!
+//! Schema history: v1 (current).
+
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+
+use crate::{Digest, Kind, Payload, Summary};
+
+/// The current MESH payload.
+pub type Mesh = v1::Mesh;
+
+/// Schema version 1.
+pub mod v1 {
+    use super::*;
+
+    /// Where the mesh came from.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct Source {
+        /// Base name of the input file (never a path).
+        pub file_name: String,
+        /// Input format: `obj`, `off`, `ply`, `gltf`.
+        pub format: String,
+        /// SHA-256 of the input file.
+        pub digest: Digest,
+        /// Vertex count of the input file.
+        pub n_input_vertices: u64,
+        /// Polygon count of the input file.
+        pub n_input_polygons: u64,
+    }
+
+    /// Topology of one connected component (faces joined through edges).
+    #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+    pub struct Component {
+        /// Vertices.
+        pub n_vertices: u64,
+        /// Edges.
+        pub n_edges: u64,
+        /// Faces.
+        pub n_faces: u64,
+        /// Boundary loops.
+        pub n_boundary_loops: u64,
+        /// Euler characteristic V - E + F.
+        pub euler_characteristic: i64,
+        /// Genus, from chi = 2 - 2g - b.
+        pub genus: u64,
+    }
+
+    /// One kind of finding of validation.
+    #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+    pub struct Finding {
+        /// Stable code, e.g. `unreferenced-vertices`, `flipped-faces`.
+        pub code: String,
+        /// What was done: `dropped`, `fixed`, `welded`, `reported`, `triangulated`.
+        pub action: String,
+        /// How many elements.
+        pub count: u64,
+        /// The first few elements, as messages naming them (at most 10).
+        pub examples: Vec<String>,
+    }
+
+    /// The MESH payload.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct Mesh {
+        /// Input file.
+        pub source: Source,
+        /// Vertex positions (len = #V), in input order with dropped vertices removed.
+        pub positions: Vec<[f64; 3]>,
+        /// Triangles as 0-based vertex indices, counter-clockwise, consistently
+        /// oriented (len = #F), in input order.
+        pub faces: Vec<[u32; 3]>,
+        /// For each vertex, the input vertex it came from (the smallest one when
+        /// welded); strictly increasing.
+        pub input_vertex: Vec<u32>,
+        /// For each input vertex, its vertex here, or `u32::MAX` if dropped
+        /// (len = `source.n_input_vertices`).
+        pub vertex_of_input: Vec<u32>,
+        /// For each triangle, the input polygon it came from (non-decreasing).
+        pub input_face: Vec<u32>,
+        /// For each triangle, its connected component (len = #F). Components are
+        /// numbered in order of their first face.
+        pub face_component: Vec<u32>,
+        /// Per-component topology.
+        pub components: Vec<Component>,
+        /// Validation findings, in a fixed order.
+        pub findings: Vec<Finding>,
+    }
+
+    impl Payload for Mesh {
+        const KIND: Kind = Kind::MESH;
+        const SCHEMA: u16 = 1;
+    }
+}
+
+impl Summary for v1::Mesh {
+    fn summary(&self) -> Vec<(String, serde_json::Value)> {
+        let comps: Vec<_> = self
+            .components
+            .iter()
+            .map(|c| {
+                json!({"V": c.n_vertices, "E": c.n_edges, "F": c.n_faces, "chi": c.euler_characteristic,
+                       "genus": c.genus, "boundary_loops": c.n_boundary_loops})
+            })
+            .collect();
+        let findings: Vec<_> =
+            self.findings.iter().map(|f| json!({"code": f.code, "action": f.action, "count": f.count})).collect();
+        vec![
+            ("source".into(), json!({"file": self.source.file_name, "format": self.source.format,
+                "input_vertices": self.source.n_input_vertices, "input_polygons": self.source.n_input_polygons})),
+            ("vertices".into(), json!(self.positions.len())),
+            ("faces".into(), json!(self.faces.len())),
+            ("components".into(), json!(comps)),
+            ("findings".into(), json!(findings)),
+        ]
+    }
+}
