@@ -1,0 +1,474 @@
+//! Validation and cleaning: from a [`RawMesh`] polygon soup to a
+//! [`ManifoldMesh`] with a report of everything found and done.
+//!
+//! The steps, in order (each finding is recorded in [`Cleaned::findings`]):
+//! 1. empty input is an error;
+//! 2. every polygon index must lie in `0..#V` (error naming the polygon and its line);
+//! 3. polygons are fan-triangulated from their first vertex (`triangulated-polygons`);
+//! 4. with `weld`, vertices at exactly equal positions are merged into the one
+//!    with the smallest index (`duplicate-positions`, welded); without it they
+//!    are only reported;
+//! 5. triangles that repeat a vertex are dropped (`repeated-vertex-faces`);
+//! 6. a triangle whose vertex set repeats an earlier one (either orientation)
+//!    is dropped (`duplicate-faces`);
+//! 7. vertices used by no remaining triangle are dropped (`unreferenced-vertices`),
+//!    keeping the order of the others; [`Cleaned::input_vertex`] maps back;
+//! 8. coordinates of used vertices must be finite (error naming the vertex and line);
+//! 9. triangles with area at most `1e-12 * bbox_diagonal^2` are an error (their
+//!    cotangent weights are infinite) naming the face and its line;
+//! 10. an edge with more than two triangles is an error naming the edge;
+//! 11. orientation is made consistent per component by flipping the minority of
+//!    faces (`flipped-faces`, fixed); a non-orientable component is an error;
+//! 12. the faces around each vertex must form a single fan (error naming the vertex).
+//!
+//! Vertex and face order are kept: external cone files refer to input vertex
+//! indices, and [`Cleaned::vertex_of_input`] translates them.
+
+use incflat_mesh::{ManifoldMesh, TopologyError};
+
+use crate::raw::RawMesh;
+
+/// Options of validation and cleaning.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CleanOptions {
+    /// Merge vertices with exactly equal positions.
+    pub weld: bool,
+}
+
+/// A finding of validation: what, how many, what was done, first examples.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Finding {
+    /// Stable code (`duplicate-positions`, `flipped-faces`, ...).
+    pub code: &'static str,
+    /// `dropped`, `fixed`, `welded`, `reported` or `triangulated`.
+    pub action: &'static str,
+    /// How many elements.
+    pub count: usize,
+    /// Up to [`MAX_EXAMPLES`] messages naming elements.
+    pub examples: Vec<String>,
+}
+
+/// Examples kept per finding.
+pub const MAX_EXAMPLES: usize = 10;
+
+/// Why an input mesh cannot be used. Every variant names the offending
+/// element by its input index and, for text formats, its line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshError {
+    /// No vertices or no faces.
+    #[error("the mesh is empty ({vertices} vertices, {polygons} faces)")]
+    Empty { vertices: usize, polygons: usize },
+    /// Nothing is left after dropping degenerate faces.
+    #[error("no valid face is left after dropping {dropped} faces that repeat a vertex")]
+    NothingLeft { dropped: usize },
+    /// A polygon index outside `0..#V`.
+    #[error("face {polygon} ({location}) refers to vertex {index} (0-based), but the file has {n_vertices} vertices")]
+    IndexOutOfRange { polygon: usize, location: String, index: i64, n_vertices: usize },
+    /// A used vertex with a NaN or infinite coordinate.
+    #[error("vertex {vertex} ({location}) has a non-finite coordinate {value:?}")]
+    NonFinite { vertex: usize, location: String, value: [f64; 3] },
+    /// A triangle of (numerically) zero area.
+    #[error("face {polygon} ({location}) has zero area ({area:e}; vertices {vertices:?}){hint}")]
+    ZeroArea { polygon: usize, location: String, area: f64, vertices: [u32; 3], hint: &'static str },
+    /// An edge shared by more than two triangles.
+    #[error("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", polygons.len(), polygons.join(", "))]
+    NonManifoldEdge { a: u32, b: u32, polygons: Vec<String> },
+    /// A non-orientable component.
+    #[error("the surface is not orientable (e.g. a Moebius strip): faces {p0} ({l0}) and {p1} ({l1}) cannot agree on edge ({a}, {b})")]
+    NonOrientable { a: u32, b: u32, p0: usize, l0: String, p1: usize, l1: String },
+    /// A vertex whose faces form several fans.
+    #[error("vertex {vertex} ({location}) is non-manifold: its faces form {fans} separate fans")]
+    NonManifoldVertex { vertex: u32, location: String, fans: usize },
+    /// A check that cannot fail did (a bug: please report it).
+    #[error("internal error while building connectivity: {0}")]
+    Internal(String),
+    /// More elements than 32-bit indices allow.
+    #[error("the mesh is too large: {0} elements exceed the 32-bit index range")]
+    TooLarge(usize),
+}
+
+/// A cleaned, validated mesh.
+#[derive(Clone, Debug)]
+pub struct Cleaned {
+    /// Vertex positions (len = #V).
+    pub positions: Vec<[f64; 3]>,
+    /// Triangles, consistently oriented (len = #F).
+    pub faces: Vec<[u32; 3]>,
+    /// Connectivity.
+    pub mesh: ManifoldMesh,
+    /// For each vertex, its input vertex (strictly increasing).
+    pub input_vertex: Vec<u32>,
+    /// For each input vertex, its vertex or `u32::MAX` when dropped.
+    pub vertex_of_input: Vec<u32>,
+    /// For each triangle, its input polygon.
+    pub input_face: Vec<u32>,
+    /// Findings in a fixed order (only those with a non-zero count).
+    pub findings: Vec<Finding>,
+}
+
+struct Report {
+    findings: Vec<Finding>,
+}
+
+impl Report {
+    fn add(&mut self, code: &'static str, action: &'static str, count: usize, examples: Vec<String>) {
+        if count > 0 {
+            self.findings.push(Finding { code, action, count, examples });
+        }
+    }
+}
+
+fn examples(it: impl Iterator<Item = String>) -> Vec<String> {
+    it.take(MAX_EXAMPLES).collect()
+}
+
+fn to_u32(n: usize) -> Result<u32, MeshError> {
+    u32::try_from(n).map_err(|_| MeshError::TooLarge(n))
+}
+
+/// Validates and cleans a raw mesh.
+pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
+    let nv = raw.positions.len();
+    if nv == 0 || raw.polygons.is_empty() {
+        return Err(MeshError::Empty { vertices: nv, polygons: raw.polygons.len() });
+    }
+    to_u32(nv)?;
+    let mut report = Report { findings: Vec::new() };
+
+    // 2-3. Range check and fan triangulation.
+    let mut tris: Vec<[u32; 3]> = Vec::with_capacity(raw.polygons.len());
+    let mut tri_poly: Vec<u32> = Vec::with_capacity(raw.polygons.len());
+    let mut n_poly_split = 0usize;
+    let mut split_examples = Vec::new();
+    for (pi, poly) in raw.polygons.iter().enumerate() {
+        for &i in poly {
+            if i < 0 || i as u64 >= nv as u64 {
+                return Err(MeshError::IndexOutOfRange {
+                    polygon: pi,
+                    location: raw.polygon_location(pi),
+                    index: i,
+                    n_vertices: nv,
+                });
+            }
+        }
+        if poly.len() > 3 {
+            n_poly_split += 1;
+            if split_examples.len() < MAX_EXAMPLES {
+                split_examples.push(format!("face {pi} ({}) has {} vertices", raw.polygon_location(pi), poly.len()));
+            }
+        }
+        let p = to_u32(pi)?;
+        for k in 1..poly.len().saturating_sub(1) {
+            tris.push([poly[0] as u32, poly[k] as u32, poly[k + 1] as u32]);
+            tri_poly.push(p);
+        }
+    }
+    to_u32(tris.len())?;
+    report.add("triangulated-polygons", "triangulated", n_poly_split, split_examples);
+
+    // 4. Exactly duplicated positions.
+    let mut rep: Vec<u32> = (0..nv as u32).collect();
+    {
+        let mut order: Vec<u32> = (0..nv as u32).collect();
+        let key = |i: u32| raw.positions[i as usize].map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
+        order.sort_by(|&a, &b| key(a).cmp(&key(b)).then(a.cmp(&b)));
+        let mut used = vec![false; nv];
+        for t in &tris {
+            for &v in t {
+                used[v as usize] = true;
+            }
+        }
+        let mut n_dup = 0usize;
+        let mut ex = Vec::new();
+        let mut g = 0;
+        while g < order.len() {
+            let mut e = g + 1;
+            while e < order.len() && key(order[e]) == key(order[g]) {
+                e += 1;
+            }
+            let group: Vec<u32> = order[g..e].iter().copied().filter(|&v| used[v as usize]).collect();
+            if group.len() > 1 && raw.positions[group[0] as usize].iter().all(|x| x.is_finite()) {
+                n_dup += group.len() - 1;
+                if ex.len() < MAX_EXAMPLES {
+                    ex.push(format!(
+                        "vertices {} share position {:?}",
+                        group.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "),
+                        raw.positions[group[0] as usize]
+                    ));
+                }
+                if opts.weld {
+                    for &v in &group[1..] {
+                        rep[v as usize] = group[0];
+                    }
+                }
+            }
+            g = e;
+        }
+        report.add("duplicate-positions", if opts.weld { "welded" } else { "reported" }, n_dup, ex);
+        if opts.weld && n_dup > 0 {
+            for t in &mut tris {
+                for v in t.iter_mut() {
+                    *v = rep[*v as usize];
+                }
+            }
+        }
+    }
+
+    // 5. Triangles that repeat a vertex.
+    let mut keep: Vec<bool> = tris.iter().map(|t| t[0] != t[1] && t[1] != t[2] && t[2] != t[0]).collect();
+    let n_rep = keep.iter().filter(|k| !**k).count();
+    report.add(
+        "repeated-vertex-faces",
+        "dropped",
+        n_rep,
+        examples(
+            tris.iter()
+                .zip(&keep)
+                .zip(&tri_poly)
+                .filter(|((_, k), _)| !**k)
+                .map(|((t, _), &p)| format!("face {p} ({}) uses vertices {t:?}", raw.polygon_location(p as usize))),
+        ),
+    );
+
+    // 6. Duplicate triangles (same vertex set).
+    {
+        let mut order: Vec<u32> = (0..tris.len() as u32).filter(|&i| keep[i as usize]).collect();
+        let skey = |i: u32| {
+            let mut t = tris[i as usize];
+            t.sort_unstable();
+            t
+        };
+        order.sort_by(|&a, &b| skey(a).cmp(&skey(b)).then(a.cmp(&b)));
+        let mut ex = Vec::new();
+        let mut n_dup = 0usize;
+        for w in 1..order.len() {
+            if skey(order[w]) == skey(order[w - 1]) {
+                // order is sorted by (key, index): the first of a run is kept.
+                keep[order[w] as usize] = false;
+                n_dup += 1;
+                if ex.len() < MAX_EXAMPLES {
+                    let (p, q) = (tri_poly[order[w] as usize] as usize, tri_poly[order[w - 1] as usize] as usize);
+                    ex.push(format!(
+                        "face {p} ({}) repeats face {q} ({})",
+                        raw.polygon_location(p),
+                        raw.polygon_location(q)
+                    ));
+                }
+            }
+        }
+        report.add("duplicate-faces", "dropped", n_dup, ex);
+    }
+    let mut faces: Vec<[u32; 3]> = Vec::new();
+    let mut input_face: Vec<u32> = Vec::new();
+    for (i, t) in tris.iter().enumerate() {
+        if keep[i] {
+            faces.push(*t);
+            input_face.push(tri_poly[i]);
+        }
+    }
+    if faces.is_empty() {
+        return Err(MeshError::NothingLeft { dropped: tris.len() });
+    }
+
+    // 7. Unreferenced vertices.
+    let mut used = vec![false; nv];
+    for t in &faces {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    let mut vertex_of_input = vec![u32::MAX; nv];
+    let mut input_vertex = Vec::new();
+    for v in 0..nv {
+        if used[v] {
+            vertex_of_input[v] = input_vertex.len() as u32;
+            input_vertex.push(v as u32);
+        }
+    }
+    let n_unref = (0..nv).filter(|&v| !used[v] && rep[v] == v as u32).count();
+    report.add(
+        "unreferenced-vertices",
+        "dropped",
+        n_unref,
+        examples(
+            (0..nv)
+                .filter(|&v| !used[v] && rep[v] == v as u32)
+                .map(|v| format!("vertex {v} ({})", raw.vertex_location(v))),
+        ),
+    );
+    if opts.weld {
+        for v in 0..nv {
+            if rep[v] != v as u32 {
+                vertex_of_input[v] = vertex_of_input[rep[v] as usize];
+            }
+        }
+    }
+    for t in &mut faces {
+        for v in t.iter_mut() {
+            *v = vertex_of_input[*v as usize];
+        }
+    }
+    let positions: Vec<[f64; 3]> = input_vertex.iter().map(|&v| raw.positions[v as usize]).collect();
+
+    // 8. Finite coordinates.
+    for (i, p) in positions.iter().enumerate() {
+        if !p.iter().all(|x| x.is_finite()) {
+            let v = input_vertex[i] as usize;
+            return Err(MeshError::NonFinite { vertex: v, location: raw.vertex_location(v), value: *p });
+        }
+    }
+
+    // 9. Zero-area triangles.
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in &positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let diag2: f64 = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum();
+    let tol = 1e-12 * diag2;
+    for (fi, t) in faces.iter().enumerate() {
+        let area = triangle_area(&positions[t[0] as usize], &positions[t[1] as usize], &positions[t[2] as usize]);
+        if area <= tol {
+            let p = input_face[fi] as usize;
+            let has_dups = report.findings.iter().any(|f| f.code == "duplicate-positions") && !opts.weld;
+            return Err(MeshError::ZeroArea {
+                polygon: p,
+                location: raw.polygon_location(p),
+                area,
+                vertices: t.map(|v| input_vertex[v as usize]),
+                hint: if has_dups { "; the file has duplicated vertex positions: try --weld" } else { "" },
+            });
+        }
+    }
+
+    // 10-11. Manifold edges and orientation.
+    let flipped = orient(&mut faces, &input_face, &input_vertex, raw)?;
+    report.add(
+        "flipped-faces",
+        "fixed",
+        flipped.len(),
+        examples(flipped.iter().map(|&f| {
+            let p = input_face[f] as usize;
+            format!("face {p} ({}) reversed", raw.polygon_location(p))
+        })),
+    );
+
+    // 12. Vertex manifoldness and connectivity.
+    let mesh = ManifoldMesh::new(positions.len(), &faces).map_err(|e| match e {
+        TopologyError::NonManifoldVertex { vertex, fans } => {
+            let v = input_vertex[vertex.index()];
+            MeshError::NonManifoldVertex { vertex: v, location: raw.vertex_location(v as usize), fans }
+        }
+        // Everything else was excluded by the steps above.
+        other => MeshError::Internal(other.to_string()),
+    })?;
+
+    Ok(Cleaned { positions, faces, mesh, input_vertex, vertex_of_input, input_face, findings: report.findings })
+}
+
+/// Area of a 3D triangle.
+pub fn triangle_area(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
+}
+
+/// Checks edge manifoldness and makes orientation consistent per component
+/// (flipping the smaller class of faces; on a tie the class of the component's
+/// first face is kept). Returns the flipped faces.
+fn orient(
+    faces: &mut [[u32; 3]],
+    input_face: &[u32],
+    input_vertex: &[u32],
+    raw: &RawMesh,
+) -> Result<Vec<usize>, MeshError> {
+    let nf = faces.len();
+    // (min, max, face*3 + local) sorted: undirected edge groups.
+    let mut keys: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * nf);
+    for (f, t) in faces.iter().enumerate() {
+        for i in 0..3 {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            keys.push((a.min(b), a.max(b), (3 * f + i) as u32));
+        }
+    }
+    keys.sort_unstable();
+    // adjacency: for each face slot, the neighbour slot.
+    let mut nbr = vec![u32::MAX; 3 * nf];
+    let mut g = 0;
+    while g < keys.len() {
+        let mut e = g + 1;
+        while e < keys.len() && keys[e].0 == keys[g].0 && keys[e].1 == keys[g].1 {
+            e += 1;
+        }
+        if e - g > 2 {
+            let mut ps: Vec<usize> = keys[g..e].iter().map(|k| input_face[(k.2 / 3) as usize] as usize).collect();
+            ps.dedup();
+            return Err(MeshError::NonManifoldEdge {
+                a: input_vertex[keys[g].0 as usize],
+                b: input_vertex[keys[g].1 as usize],
+                polygons: ps.iter().map(|&p| format!("face {p} ({})", raw.polygon_location(p))).collect(),
+            });
+        }
+        if e - g == 2 {
+            nbr[keys[g].2 as usize] = keys[g + 1].2;
+            nbr[keys[g + 1].2 as usize] = keys[g].2;
+        }
+        g = e;
+    }
+    // Parity BFS per component.
+    let mut parity = vec![u8::MAX; nf];
+    let mut flipped = Vec::new();
+    let mut stack = Vec::new();
+    for seed in 0..nf {
+        if parity[seed] != u8::MAX {
+            continue;
+        }
+        parity[seed] = 0;
+        let mut members = vec![seed];
+        stack.push(seed);
+        while let Some(f) = stack.pop() {
+            for i in 0..3 {
+                let s = nbr[3 * f + i];
+                if s == u32::MAX {
+                    continue;
+                }
+                let (g2, j) = ((s / 3) as usize, (s % 3) as usize);
+                // Same direction on the shared edge means opposite orientation classes.
+                let same_dir = faces[f][i] == faces[g2][j];
+                let want = parity[f] ^ u8::from(same_dir);
+                if parity[g2] == u8::MAX {
+                    parity[g2] = want;
+                    members.push(g2);
+                    stack.push(g2);
+                } else if parity[g2] != want {
+                    let (a, b) = (faces[f][i], faces[f][(i + 1) % 3]);
+                    let (p0, p1) = (input_face[f] as usize, input_face[g2] as usize);
+                    return Err(MeshError::NonOrientable {
+                        a: input_vertex[a as usize],
+                        b: input_vertex[b as usize],
+                        p0,
+                        l0: raw.polygon_location(p0),
+                        p1,
+                        l1: raw.polygon_location(p1),
+                    });
+                }
+            }
+        }
+        let ones = members.iter().filter(|&&f| parity[f] == 1).count();
+        let flip_class = if ones * 2 > members.len() { 0 } else { 1 };
+        for &f in &members {
+            if parity[f] == flip_class {
+                flipped.push(f);
+            }
+        }
+    }
+    flipped.sort_unstable();
+    for &f in &flipped {
+        faces[f].swap(1, 2);
+    }
+    Ok(flipped)
+}

@@ -1,0 +1,81 @@
+//! Conversions between [`Cleaned`] meshes and the MESH artifact DTO, and the
+//! loader that later stages use to get a [`ManifoldMesh`] back from a MESH artifact.
+
+use incflat_artifact::mesh::v1 as dto;
+use incflat_mesh::{ManifoldMesh, TopologyError, VertexData};
+
+use crate::clean::Cleaned;
+
+/// The payload of the MESH artifact for a cleaned mesh.
+pub fn to_artifact(c: &Cleaned, source: dto::Source) -> dto::Mesh {
+    let components = c
+        .mesh
+        .component_topology()
+        .iter()
+        .map(|t| dto::Component {
+            n_vertices: t.n_vertices as u64,
+            n_edges: t.n_edges as u64,
+            n_faces: t.n_faces as u64,
+            n_boundary_loops: t.n_boundary_loops as u64,
+            euler_characteristic: t.euler_characteristic,
+            genus: u64::from(t.genus),
+        })
+        .collect();
+    dto::Mesh {
+        source,
+        positions: c.positions.clone(),
+        faces: c.faces.clone(),
+        input_vertex: c.input_vertex.clone(),
+        vertex_of_input: c.vertex_of_input.clone(),
+        input_face: c.input_face.clone(),
+        face_component: c.mesh.face_components().iter().map(|k| k.0).collect(),
+        components,
+        findings: c
+            .findings
+            .iter()
+            .map(|f| dto::Finding {
+                code: f.code.into(),
+                action: f.action.into(),
+                count: f.count as u64,
+                examples: f.examples.clone(),
+            })
+            .collect(),
+    }
+}
+
+/// A mesh as later stages use it: connectivity plus positions.
+#[derive(Clone, Debug)]
+pub struct LoadedMesh {
+    /// Connectivity (rebuilt deterministically from the face list).
+    pub mesh: ManifoldMesh,
+    /// Positions (len = #V).
+    pub positions: VertexData<[f64; 3]>,
+}
+
+/// Why a MESH payload does not describe a valid mesh (only possible for
+/// artifacts not written by `mesh-io`, since the checksum guards against damage).
+#[derive(Debug, thiserror::Error)]
+pub enum LoadError {
+    /// The face list is not a manifold mesh.
+    #[error("the MESH artifact's faces are not a valid manifold mesh: {0}")]
+    Topology(#[from] TopologyError),
+    /// Array lengths disagree.
+    #[error("the MESH artifact is inconsistent: {0}")]
+    Inconsistent(String),
+}
+
+/// Rebuilds connectivity from a MESH payload and checks it against the stored
+/// per-face components.
+pub fn from_artifact(m: &dto::Mesh) -> Result<LoadedMesh, LoadError> {
+    let mesh = ManifoldMesh::new(m.positions.len(), &m.faces)?;
+    if m.face_component.len() != m.faces.len() || m.input_face.len() != m.faces.len() {
+        return Err(LoadError::Inconsistent("per-face arrays do not match the face count".into()));
+    }
+    if m.input_vertex.len() != m.positions.len() {
+        return Err(LoadError::Inconsistent("input_vertex does not match the vertex count".into()));
+    }
+    if mesh.face_components().iter().map(|c| c.0).ne(m.face_component.iter().copied()) {
+        return Err(LoadError::Inconsistent("stored face components differ from the connectivity".into()));
+    }
+    Ok(LoadedMesh { mesh, positions: VertexData::from_vec(m.positions.clone()) })
+}

@@ -1,0 +1,188 @@
+//! Validation and cleaning on small hand-made polygon soups.
+
+use mesh_io::{clean, CleanOptions, MeshError, RawMesh};
+
+fn raw(positions: &[[f64; 3]], polys: &[&[i64]]) -> RawMesh {
+    RawMesh {
+        positions: positions.to_vec(),
+        vertex_lines: (1..=positions.len() as u32).collect(),
+        polygons: polys.iter().map(|p| p.to_vec()).collect(),
+        polygon_lines: (0..polys.len() as u32).map(|i| 100 + i).collect(),
+    }
+}
+
+const TET: [[f64; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+const TET_F: [&[i64]; 4] = [&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[0, 3, 2]];
+
+fn codes(c: &mesh_io::Cleaned) -> Vec<(&'static str, usize)> {
+    c.findings.iter().map(|f| (f.code, f.count)).collect()
+}
+
+#[test]
+fn clean_tetrahedron_has_no_findings() {
+    let c = clean(&raw(&TET, &TET_F), &CleanOptions::default()).unwrap();
+    assert!(c.findings.is_empty(), "{:?}", c.findings);
+    assert_eq!(c.faces, vec![[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]]);
+    assert_eq!(c.input_vertex, vec![0, 1, 2, 3]);
+    let t = c.mesh.component_topology();
+    assert_eq!((t[0].euler_characteristic, t[0].genus), (2, 0));
+}
+
+#[test]
+fn polygons_are_fan_triangulated_in_order() {
+    let sq = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.5, 0.0]];
+    let c = clean(&raw(&sq, &[&[0, 1, 2, 3], &[1, 4, 2]]), &CleanOptions::default()).unwrap();
+    assert_eq!(c.faces, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2]]);
+    assert_eq!(c.input_face, vec![0, 0, 1]);
+    assert_eq!(codes(&c), vec![("triangulated-polygons", 1)]);
+    assert!(c.findings[0].examples[0].contains("line 100"));
+}
+
+#[test]
+fn out_of_range_index_names_face_and_line() {
+    let e = clean(&raw(&TET, &[&[0, 2, 1], &[0, 1, 7]]), &CleanOptions::default()).unwrap_err();
+    assert_eq!(
+        e,
+        MeshError::IndexOutOfRange { polygon: 1, location: "line 101".into(), index: 7, n_vertices: 4 }
+    );
+    let e = clean(&raw(&TET, &[&[-1, 2, 1]]), &CleanOptions::default()).unwrap_err();
+    assert!(e.to_string().contains("vertex -1"), "{e}");
+}
+
+#[test]
+fn empty_inputs_are_errors() {
+    assert!(matches!(clean(&raw(&[], &[]), &CleanOptions::default()), Err(MeshError::Empty { .. })));
+    assert!(matches!(clean(&raw(&TET, &[]), &CleanOptions::default()), Err(MeshError::Empty { .. })));
+    assert!(matches!(
+        clean(&raw(&TET, &[&[0, 0, 1], &[2, 2, 2]]), &CleanOptions::default()),
+        Err(MeshError::NothingLeft { dropped: 2 })
+    ));
+}
+
+#[test]
+fn non_finite_used_vertex_is_an_error_unused_one_is_dropped() {
+    let mut p = TET.to_vec();
+    p[3][1] = f64::NAN;
+    let e = clean(&raw(&p, &TET_F), &CleanOptions::default()).unwrap_err();
+    match e {
+        MeshError::NonFinite { vertex: 3, location, .. } => assert_eq!(location, "line 4"),
+        other => panic!("{other:?}"),
+    }
+    p.push([f64::INFINITY, 0.0, 0.0]);
+    p[3][1] = 0.0;
+    let c = clean(&raw(&p, &TET_F), &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&c), vec![("unreferenced-vertices", 1)]);
+    assert_eq!(c.vertex_of_input, vec![0, 1, 2, 3, u32::MAX]);
+}
+
+#[test]
+fn zero_area_face_is_an_error_naming_its_line() {
+    // A tetrahedron plus a needle triangle of three collinear points hanging off it.
+    let mut p = TET.to_vec();
+    p.push([2.0, 0.0, 0.0]);
+    p.push([3.0, 0.0, 0.0]);
+    let mut f: Vec<&[i64]> = TET_F.to_vec();
+    f.push(&[1, 4, 5]);
+    let e = clean(&raw(&p, &f), &CleanOptions::default()).unwrap_err();
+    assert!(matches!(e, MeshError::ZeroArea { polygon: 4, .. }), "{e:?}");
+    assert!(e.to_string().contains("line 104"), "{e}");
+}
+
+#[test]
+fn duplicate_positions_are_reported_or_welded() {
+    // Two triangles of a square, each with its own copy of the diagonal's vertices.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+    ];
+    let r = raw(&p, &[&[0, 1, 2], &[3, 4, 5]]);
+    let c = clean(&r, &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&c), vec![("duplicate-positions", 2)]);
+    assert_eq!(c.findings[0].action, "reported");
+    assert_eq!(c.mesh.n_components(), 2);
+    let w = clean(&r, &CleanOptions { weld: true }).unwrap();
+    assert_eq!(w.findings[0].action, "welded");
+    assert_eq!(w.positions.len(), 4);
+    assert_eq!(w.faces, vec![[0, 1, 2], [0, 2, 3]]);
+    assert_eq!(w.vertex_of_input, vec![0, 1, 2, 0, 2, 3]);
+    assert_eq!(w.input_vertex, vec![0, 1, 2, 5]);
+    assert_eq!(w.mesh.n_components(), 1);
+}
+
+#[test]
+fn repeated_vertex_and_duplicate_faces_are_dropped() {
+    let mut f: Vec<&[i64]> = TET_F.to_vec();
+    f.insert(1, &[1, 1, 2]);
+    f.push(&[1, 3, 2]); // same vertex set as face [1, 2, 3], opposite orientation
+    let c = clean(&raw(&TET, &f), &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&c), vec![("repeated-vertex-faces", 1), ("duplicate-faces", 1)]);
+    assert!(c.findings[0].examples[0].contains("line 101"), "{:?}", c.findings[0]);
+    assert!(c.findings[1].examples[0].contains("face 5 (line 105) repeats face 3 (line 103)"), "{:?}", c.findings[1]);
+    assert_eq!(c.input_face, vec![0, 2, 3, 4]);
+}
+
+#[test]
+fn inconsistent_orientation_is_fixed_by_flipping_the_minority() {
+    let f: Vec<&[i64]> = vec![&[0, 2, 1], &[0, 3, 1], &[1, 2, 3], &[0, 3, 2]];
+    let c = clean(&raw(&TET, &f), &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&c), vec![("flipped-faces", 1)]);
+    assert_eq!(c.faces[1], [0, 1, 3]);
+    assert!(c.findings[0].examples[0].contains("face 1 (line 101)"));
+}
+
+#[test]
+fn moebius_strip_is_not_orientable() {
+    // A 5-segment Moebius band: vertices t_i, b_i, glued with a half twist.
+    let n = 5usize;
+    let mut p = Vec::new();
+    for i in 0..n {
+        let a = std::f64::consts::TAU * i as f64 / n as f64;
+        let t = a / 2.0;
+        for s in [-0.3, 0.3] {
+            let r = 1.0 + s * t.cos();
+            p.push([r * a.cos(), r * a.sin(), s * t.sin()]);
+        }
+    }
+    let mut polys: Vec<Vec<i64>> = Vec::new();
+    for i in 0..n {
+        let (a0, a1) = (2 * i as i64, 2 * i as i64 + 1);
+        let (b0, b1) = if i + 1 < n { (2 * (i + 1) as i64, 2 * (i + 1) as i64 + 1) } else { (1, 0) };
+        polys.push(vec![a0, b0, b1]);
+        polys.push(vec![a0, b1, a1]);
+    }
+    let refs: Vec<&[i64]> = polys.iter().map(|v| v.as_slice()).collect();
+    let e = clean(&raw(&p, &refs), &CleanOptions::default()).unwrap_err();
+    assert!(matches!(e, MeshError::NonOrientable { .. }), "{e:?}");
+    assert!(e.to_string().contains("not orientable"));
+}
+
+#[test]
+fn non_manifold_edge_and_vertex_are_named() {
+    let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 1.0]];
+    let e = clean(&raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]), &CleanOptions::default()).unwrap_err();
+    match &e {
+        MeshError::NonManifoldEdge { a: 0, b: 1, polygons } => assert_eq!(polygons.len(), 3),
+        other => panic!("{other:?}"),
+    }
+    assert!(e.to_string().contains("line 102"), "{e}");
+    let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]];
+    let e = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &CleanOptions::default()).unwrap_err();
+    assert!(matches!(e, MeshError::NonManifoldVertex { vertex: 0, .. }), "{e:?}");
+    assert!(e.to_string().contains("line 1"), "{e}");
+}
+
+#[test]
+fn components_are_kept_and_marked() {
+    let mut p = TET.to_vec();
+    p.extend(TET.iter().map(|q| [q[0] + 5.0, q[1], q[2]]));
+    let mut polys: Vec<Vec<i64>> = TET_F.iter().map(|f| f.to_vec()).collect();
+    polys.extend(TET_F.iter().map(|f| f.iter().map(|v| v + 4).collect()));
+    let refs: Vec<&[i64]> = polys.iter().map(|v| v.as_slice()).collect();
+    let c = clean(&raw(&p, &refs), &CleanOptions::default()).unwrap();
+    assert_eq!(c.mesh.n_components(), 2);
+    assert_eq!(c.mesh.face_components().iter().map(|k| k.0).collect::<Vec<_>>(), vec![0, 0, 0, 0, 1, 1, 1, 1]);
+}
