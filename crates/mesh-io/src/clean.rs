@@ -18,7 +18,7 @@
 //!    cotangent weights are infinite) naming the face and its line;
 //! 10. an edge with more than two triangles is an error naming the edge;
 //! 11. orientation is made consistent per component by flipping the minority of
-//!    faces (`flipped-faces`, fixed); a non-orientable component is an error;
+//!     faces (`flipped-faces`, fixed); a non-orientable component is an error;
 //! 12. the faces around each vertex must form a single fan (error naming the vertex).
 //!
 //! Vertex and face order are kept: external cone files refer to input vertex
@@ -64,19 +64,41 @@ pub enum MeshError {
     NothingLeft { dropped: usize },
     /// A polygon index outside `0..#V`.
     #[error("face {polygon} ({location}) refers to vertex {index} (0-based), but the file has {n_vertices} vertices")]
-    IndexOutOfRange { polygon: usize, location: String, index: i64, n_vertices: usize },
+    IndexOutOfRange {
+        polygon: usize,
+        location: String,
+        index: i64,
+        n_vertices: usize,
+    },
     /// A used vertex with a NaN or infinite coordinate.
     #[error("vertex {vertex} ({location}) has a non-finite coordinate {value:?}")]
-    NonFinite { vertex: usize, location: String, value: [f64; 3] },
+    NonFinite {
+        vertex: usize,
+        location: String,
+        value: [f64; 3],
+    },
     /// A triangle of (numerically) zero area.
     #[error("face {polygon} ({location}) has zero area ({area:e}; vertices {vertices:?}){hint}")]
-    ZeroArea { polygon: usize, location: String, area: f64, vertices: [u32; 3], hint: &'static str },
+    ZeroArea {
+        polygon: usize,
+        location: String,
+        area: f64,
+        vertices: [u32; 3],
+        hint: &'static str,
+    },
     /// An edge shared by more than two triangles.
     #[error("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", polygons.len(), polygons.join(", "))]
     NonManifoldEdge { a: u32, b: u32, polygons: Vec<String> },
     /// A non-orientable component.
     #[error("the surface is not orientable (e.g. a Moebius strip): faces {p0} ({l0}) and {p1} ({l1}) cannot agree on edge ({a}, {b})")]
-    NonOrientable { a: u32, b: u32, p0: usize, l0: String, p1: usize, l1: String },
+    NonOrientable {
+        a: u32,
+        b: u32,
+        p0: usize,
+        l0: String,
+        p1: usize,
+        l1: String,
+    },
     /// A vertex whose faces form several fans.
     #[error("vertex {vertex} ({location}) is non-manifold: its faces form {fans} separate fans")]
     NonManifoldVertex { vertex: u32, location: String, fans: usize },
@@ -114,7 +136,12 @@ struct Report {
 impl Report {
     fn add(&mut self, code: &'static str, action: &'static str, count: usize, examples: Vec<String>) {
         if count > 0 {
-            self.findings.push(Finding { code, action, count, examples });
+            self.findings.push(Finding {
+                code,
+                action,
+                count,
+                examples,
+            });
         }
     }
 }
@@ -131,7 +158,10 @@ fn to_u32(n: usize) -> Result<u32, MeshError> {
 pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     let nv = raw.positions.len();
     if nv == 0 || raw.polygons.is_empty() {
-        return Err(MeshError::Empty { vertices: nv, polygons: raw.polygons.len() });
+        return Err(MeshError::Empty {
+            vertices: nv,
+            polygons: raw.polygons.len(),
+        });
     }
     to_u32(nv)?;
     let mut report = Report { findings: Vec::new() };
@@ -155,7 +185,11 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         if poly.len() > 3 {
             n_poly_split += 1;
             if split_examples.len() < MAX_EXAMPLES {
-                split_examples.push(format!("face {pi} ({}) has {} vertices", raw.polygon_location(pi), poly.len()));
+                split_examples.push(format!(
+                    "face {pi} ({}) has {} vertices",
+                    raw.polygon_location(pi),
+                    poly.len()
+                ));
             }
         }
         let p = to_u32(pi)?;
@@ -205,7 +239,12 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
             }
             g = e;
         }
-        report.add("duplicate-positions", if opts.weld { "welded" } else { "reported" }, n_dup, ex);
+        report.add(
+            "duplicate-positions",
+            if opts.weld { "welded" } else { "reported" },
+            n_dup,
+            ex,
+        );
         if opts.weld && n_dup > 0 {
             for t in &mut tris {
                 for v in t.iter_mut() {
@@ -216,7 +255,10 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     }
 
     // 5. Triangles that repeat a vertex.
-    let mut keep: Vec<bool> = tris.iter().map(|t| t[0] != t[1] && t[1] != t[2] && t[2] != t[0]).collect();
+    let mut keep: Vec<bool> = tris
+        .iter()
+        .map(|t| t[0] != t[1] && t[1] != t[2] && t[2] != t[0])
+        .collect();
     let n_rep = keep.iter().filter(|k| !**k).count();
     report.add(
         "repeated-vertex-faces",
@@ -248,7 +290,10 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
                 keep[order[w] as usize] = false;
                 n_dup += 1;
                 if ex.len() < MAX_EXAMPLES {
-                    let (p, q) = (tri_poly[order[w] as usize] as usize, tri_poly[order[w - 1] as usize] as usize);
+                    let (p, q) = (
+                        tri_poly[order[w] as usize] as usize,
+                        tri_poly[order[w - 1] as usize] as usize,
+                    );
                     ex.push(format!(
                         "face {p} ({}) repeats face {q} ({})",
                         raw.polygon_location(p),
@@ -315,7 +360,11 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     for (i, p) in positions.iter().enumerate() {
         if !p.iter().all(|x| x.is_finite()) {
             let v = input_vertex[i] as usize;
-            return Err(MeshError::NonFinite { vertex: v, location: raw.vertex_location(v), value: *p });
+            return Err(MeshError::NonFinite {
+                vertex: v,
+                location: raw.vertex_location(v),
+                value: *p,
+            });
         }
     }
 
@@ -330,7 +379,11 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     let diag2: f64 = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum();
     let tol = 1e-12 * diag2;
     for (fi, t) in faces.iter().enumerate() {
-        let area = triangle_area(&positions[t[0] as usize], &positions[t[1] as usize], &positions[t[2] as usize]);
+        let area = triangle_area(
+            &positions[t[0] as usize],
+            &positions[t[1] as usize],
+            &positions[t[2] as usize],
+        );
         if area <= tol {
             let p = input_face[fi] as usize;
             let has_dups = report.findings.iter().any(|f| f.code == "duplicate-positions") && !opts.weld;
@@ -339,7 +392,11 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
                 location: raw.polygon_location(p),
                 area,
                 vertices: t.map(|v| input_vertex[v as usize]),
-                hint: if has_dups { "; the file has duplicated vertex positions: try --weld" } else { "" },
+                hint: if has_dups {
+                    "; the file has duplicated vertex positions: try --weld"
+                } else {
+                    ""
+                },
             });
         }
     }
@@ -360,20 +417,36 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     let mesh = ManifoldMesh::new(positions.len(), &faces).map_err(|e| match e {
         TopologyError::NonManifoldVertex { vertex, fans } => {
             let v = input_vertex[vertex.index()];
-            MeshError::NonManifoldVertex { vertex: v, location: raw.vertex_location(v as usize), fans }
+            MeshError::NonManifoldVertex {
+                vertex: v,
+                location: raw.vertex_location(v as usize),
+                fans,
+            }
         }
         // Everything else was excluded by the steps above.
         other => MeshError::Internal(other.to_string()),
     })?;
 
-    Ok(Cleaned { positions, faces, mesh, input_vertex, vertex_of_input, input_face, findings: report.findings })
+    Ok(Cleaned {
+        positions,
+        faces,
+        mesh,
+        input_vertex,
+        vertex_of_input,
+        input_face,
+        findings: report.findings,
+    })
 }
 
 /// Area of a 3D triangle.
 pub fn triangle_area(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
     let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
     let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-    let n = [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
     0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
 }
 
@@ -405,12 +478,18 @@ fn orient(
             e += 1;
         }
         if e - g > 2 {
-            let mut ps: Vec<usize> = keys[g..e].iter().map(|k| input_face[(k.2 / 3) as usize] as usize).collect();
+            let mut ps: Vec<usize> = keys[g..e]
+                .iter()
+                .map(|k| input_face[(k.2 / 3) as usize] as usize)
+                .collect();
             ps.dedup();
             return Err(MeshError::NonManifoldEdge {
                 a: input_vertex[keys[g].0 as usize],
                 b: input_vertex[keys[g].1 as usize],
-                polygons: ps.iter().map(|&p| format!("face {p} ({})", raw.polygon_location(p))).collect(),
+                polygons: ps
+                    .iter()
+                    .map(|&p| format!("face {p} ({})", raw.polygon_location(p)))
+                    .collect(),
             });
         }
         if e - g == 2 {

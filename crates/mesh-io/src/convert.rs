@@ -69,13 +69,27 @@ pub enum LoadError {
 pub fn from_artifact(m: &dto::Mesh) -> Result<LoadedMesh, LoadError> {
     let mesh = ManifoldMesh::new(m.positions.len(), &m.faces)?;
     if m.face_component.len() != m.faces.len() || m.input_face.len() != m.faces.len() {
-        return Err(LoadError::Inconsistent("per-face arrays do not match the face count".into()));
+        return Err(LoadError::Inconsistent(
+            "per-face arrays do not match the face count".into(),
+        ));
     }
     if m.input_vertex.len() != m.positions.len() {
-        return Err(LoadError::Inconsistent("input_vertex does not match the vertex count".into()));
+        return Err(LoadError::Inconsistent(
+            "input_vertex does not match the vertex count".into(),
+        ));
     }
-    if mesh.face_components().iter().map(|c| c.0).ne(m.face_component.iter().copied()) {
-        return Err(LoadError::Inconsistent("stored face components differ from the connectivity".into()));
+    if mesh
+        .face_components()
+        .iter()
+        .map(|c| c.0)
+        .ne(m.face_component.iter().copied())
+    {
+        return Err(LoadError::Inconsistent(
+            "stored face components differ from the connectivity".into(),
+        ));
     }
-    Ok(LoadedMesh { mesh, positions: VertexData::from_vec(m.positions.clone()) })
+    Ok(LoadedMesh {
+        mesh,
+        positions: VertexData::from_vec(m.positions.clone()),
+    })
 }

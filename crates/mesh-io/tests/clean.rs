@@ -1,5 +1,7 @@
 //! Validation and cleaning on small hand-made polygon soups.
 
+#![allow(clippy::unwrap_used)] // tests may panic on broken fixtures
+
 use mesh_io::{clean, CleanOptions, MeshError, RawMesh};
 
 fn raw(positions: &[[f64; 3]], polys: &[&[i64]]) -> RawMesh {
@@ -30,7 +32,13 @@ fn clean_tetrahedron_has_no_findings() {
 
 #[test]
 fn polygons_are_fan_triangulated_in_order() {
-    let sq = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0], [2.0, 0.5, 0.0]];
+    let sq = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [2.0, 0.5, 0.0],
+    ];
     let c = clean(&raw(&sq, &[&[0, 1, 2, 3], &[1, 4, 2]]), &CleanOptions::default()).unwrap();
     assert_eq!(c.faces, vec![[0, 1, 2], [0, 2, 3], [1, 4, 2]]);
     assert_eq!(c.input_face, vec![0, 0, 1]);
@@ -43,7 +51,12 @@ fn out_of_range_index_names_face_and_line() {
     let e = clean(&raw(&TET, &[&[0, 2, 1], &[0, 1, 7]]), &CleanOptions::default()).unwrap_err();
     assert_eq!(
         e,
-        MeshError::IndexOutOfRange { polygon: 1, location: "line 101".into(), index: 7, n_vertices: 4 }
+        MeshError::IndexOutOfRange {
+            polygon: 1,
+            location: "line 101".into(),
+            index: 7,
+            n_vertices: 4
+        }
     );
     let e = clean(&raw(&TET, &[&[-1, 2, 1]]), &CleanOptions::default()).unwrap_err();
     assert!(e.to_string().contains("vertex -1"), "{e}");
@@ -51,8 +64,14 @@ fn out_of_range_index_names_face_and_line() {
 
 #[test]
 fn empty_inputs_are_errors() {
-    assert!(matches!(clean(&raw(&[], &[]), &CleanOptions::default()), Err(MeshError::Empty { .. })));
-    assert!(matches!(clean(&raw(&TET, &[]), &CleanOptions::default()), Err(MeshError::Empty { .. })));
+    assert!(matches!(
+        clean(&raw(&[], &[]), &CleanOptions::default()),
+        Err(MeshError::Empty { .. })
+    ));
+    assert!(matches!(
+        clean(&raw(&TET, &[]), &CleanOptions::default()),
+        Err(MeshError::Empty { .. })
+    ));
     assert!(matches!(
         clean(&raw(&TET, &[&[0, 0, 1], &[2, 2, 2]]), &CleanOptions::default()),
         Err(MeshError::NothingLeft { dropped: 2 })
@@ -65,7 +84,9 @@ fn non_finite_used_vertex_is_an_error_unused_one_is_dropped() {
     p[3][1] = f64::NAN;
     let e = clean(&raw(&p, &TET_F), &CleanOptions::default()).unwrap_err();
     match e {
-        MeshError::NonFinite { vertex: 3, location, .. } => assert_eq!(location, "line 4"),
+        MeshError::NonFinite {
+            vertex: 3, location, ..
+        } => assert_eq!(location, "line 4"),
         other => panic!("{other:?}"),
     }
     p.push([f64::INFINITY, 0.0, 0.0]);
@@ -121,7 +142,11 @@ fn repeated_vertex_and_duplicate_faces_are_dropped() {
     let c = clean(&raw(&TET, &f), &CleanOptions::default()).unwrap();
     assert_eq!(codes(&c), vec![("repeated-vertex-faces", 1), ("duplicate-faces", 1)]);
     assert!(c.findings[0].examples[0].contains("line 101"), "{:?}", c.findings[0]);
-    assert!(c.findings[1].examples[0].contains("face 5 (line 105) repeats face 3 (line 103)"), "{:?}", c.findings[1]);
+    assert!(
+        c.findings[1].examples[0].contains("face 5 (line 105) repeats face 3 (line 103)"),
+        "{:?}",
+        c.findings[1]
+    );
     assert_eq!(c.input_face, vec![0, 2, 3, 4]);
 }
 
@@ -150,7 +175,11 @@ fn moebius_strip_is_not_orientable() {
     let mut polys: Vec<Vec<i64>> = Vec::new();
     for i in 0..n {
         let (a0, a1) = (2 * i as i64, 2 * i as i64 + 1);
-        let (b0, b1) = if i + 1 < n { (2 * (i + 1) as i64, 2 * (i + 1) as i64 + 1) } else { (1, 0) };
+        let (b0, b1) = if i + 1 < n {
+            (2 * (i + 1) as i64, 2 * (i + 1) as i64 + 1)
+        } else {
+            (1, 0)
+        };
         polys.push(vec![a0, b0, b1]);
         polys.push(vec![a0, b1, a1]);
     }
@@ -162,14 +191,30 @@ fn moebius_strip_is_not_orientable() {
 
 #[test]
 fn non_manifold_edge_and_vertex_are_named() {
-    let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.5, 1.0, 0.0], [0.5, -1.0, 0.0], [0.5, 0.0, 1.0]];
-    let e = clean(&raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]), &CleanOptions::default()).unwrap_err();
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.5, 1.0, 0.0],
+        [0.5, -1.0, 0.0],
+        [0.5, 0.0, 1.0],
+    ];
+    let e = clean(
+        &raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]),
+        &CleanOptions::default(),
+    )
+    .unwrap_err();
     match &e {
         MeshError::NonManifoldEdge { a: 0, b: 1, polygons } => assert_eq!(polygons.len(), 3),
         other => panic!("{other:?}"),
     }
     assert!(e.to_string().contains("line 102"), "{e}");
-    let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [-1.0, -1.0, 0.0]];
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [-1.0, -1.0, 0.0],
+    ];
     let e = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &CleanOptions::default()).unwrap_err();
     assert!(matches!(e, MeshError::NonManifoldVertex { vertex: 0, .. }), "{e:?}");
     assert!(e.to_string().contains("line 1"), "{e}");
@@ -184,5 +229,8 @@ fn components_are_kept_and_marked() {
     let refs: Vec<&[i64]> = polys.iter().map(|v| v.as_slice()).collect();
     let c = clean(&raw(&p, &refs), &CleanOptions::default()).unwrap();
     assert_eq!(c.mesh.n_components(), 2);
-    assert_eq!(c.mesh.face_components().iter().map(|k| k.0).collect::<Vec<_>>(), vec![0, 0, 0, 0, 1, 1, 1, 1]);
+    assert_eq!(
+        c.mesh.face_components().iter().map(|k| k.0).collect::<Vec<_>>(),
+        vec![0, 0, 0, 0, 1, 1, 1, 1]
+    );
 }

@@ -1,0 +1,141 @@
+//! Wavefront OBJ writer for the final output.
+//!
+//! Numbers are written with Rust's shortest round-trip formatting, so every
+//! `f64` parses back bit-identically (including `-0`, `NaN` and `inf`, which
+//! Rust's parser accepts). Vertex and face order are kept as given; the output
+//! is deterministic.
+
+use std::fmt::Write as _;
+
+/// Formats an `f64` so that it parses back to the same bits: plain decimal
+/// for ordinary magnitudes, exponent form for very small or large ones.
+pub fn format_f64(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-5..1e16).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+fn write_header(out: &mut String, header_comment: &str) {
+    if header_comment.is_empty() {
+        return;
+    }
+    for line in header_comment.lines() {
+        if line.is_empty() {
+            out.push_str("#\n");
+        } else {
+            let _ = writeln!(out, "# {line}");
+        }
+    }
+}
+
+fn write_positions(out: &mut String, positions: &[[f64; 3]]) {
+    for p in positions {
+        let _ = writeln!(out, "v {} {} {}", format_f64(p[0]), format_f64(p[1]), format_f64(p[2]));
+    }
+}
+
+/// An OBJ with texture coordinates: `# header` lines, `v x y z`, `vt u v` and
+/// `f a/ta b/tb c/tc` (1-based), in the given orders.
+///
+/// `face_uvs[i]` gives the `uvs` indices of the corners of `faces[i]`. A face
+/// without an entry in `face_uvs` (when `face_uvs` is shorter than `faces`)
+/// is written without texture indices. Every line of `header_comment` becomes
+/// one comment line; an empty string writes none.
+pub fn obj_with_uvs(
+    positions: &[[f64; 3]],
+    faces: &[[u32; 3]],
+    uvs: &[[f64; 2]],
+    face_uvs: &[[u32; 3]],
+    header_comment: &str,
+) -> String {
+    let mut out = String::with_capacity(40 * positions.len() + 30 * uvs.len() + 30 * faces.len() + 64);
+    write_header(&mut out, header_comment);
+    write_positions(&mut out, positions);
+    for t in uvs {
+        let _ = writeln!(out, "vt {} {}", format_f64(t[0]), format_f64(t[1]));
+    }
+    for (i, f) in faces.iter().enumerate() {
+        match face_uvs.get(i) {
+            Some(t) => {
+                let _ = writeln!(
+                    out,
+                    "f {}/{} {}/{} {}/{}",
+                    u64::from(f[0]) + 1,
+                    u64::from(t[0]) + 1,
+                    u64::from(f[1]) + 1,
+                    u64::from(t[1]) + 1,
+                    u64::from(f[2]) + 1,
+                    u64::from(t[2]) + 1
+                );
+            }
+            None => write_plain_face(&mut out, f),
+        }
+    }
+    out
+}
+
+fn write_plain_face(out: &mut String, f: &[u32; 3]) {
+    let _ = writeln!(
+        out,
+        "f {} {} {}",
+        u64::from(f[0]) + 1,
+        u64::from(f[1]) + 1,
+        u64::from(f[2]) + 1
+    );
+}
+
+/// An OBJ without texture coordinates: `# header` lines, `v x y z` and
+/// `f a b c` (1-based), in the given orders.
+pub fn obj_plain(positions: &[[f64; 3]], faces: &[[u32; 3]], header_comment: &str) -> String {
+    let mut out = String::with_capacity(40 * positions.len() + 20 * faces.len() + 64);
+    write_header(&mut out, header_comment);
+    write_positions(&mut out, positions);
+    for f in faces {
+        write_plain_face(&mut out, f);
+    }
+    out
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_round_trip() {
+        for x in [
+            0.1,
+            -0.0,
+            1e-300,
+            1e300,
+            123456.789,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            1.0 / 3.0,
+            2.5e-5,
+        ] {
+            let s = format_f64(x);
+            assert_eq!(s.parse::<f64>().unwrap().to_bits(), x.to_bits(), "{s}");
+        }
+        assert_eq!(format_f64(1.0), "1");
+        assert_eq!(format_f64(1e-7), "1e-7");
+    }
+
+    #[test]
+    fn layout() {
+        let s = obj_with_uvs(
+            &[[0.0, 0.0, 0.0]; 3],
+            &[[0, 1, 2]],
+            &[[0.5, 0.25]],
+            &[[0, 0, 0]],
+            "a\nb",
+        );
+        assert_eq!(s, "# a\n# b\nv 0 0 0\nv 0 0 0\nv 0 0 0\nvt 0.5 0.25\nf 1/1 2/1 3/1\n");
+        let s = obj_plain(&[[1.5, 2.0, -3.0]], &[[0, 0, 0]], "");
+        assert_eq!(s, "v 1.5 2 -3\nf 1 1 1\n");
+    }
+}
