@@ -9,7 +9,9 @@
 use serde::{de::DeserializeOwned, Serialize};
 
 fn config() -> impl bincode::config::Config {
-    bincode::config::standard().with_fixed_int_encoding().with_little_endian()
+    bincode::config::standard()
+        .with_fixed_int_encoding()
+        .with_little_endian()
 }
 
 /// Encodes a value with codec 1.

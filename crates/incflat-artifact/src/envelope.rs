@@ -29,7 +29,16 @@ impl Kind {
     pub const GEOM: Kind = Kind(*b"GEOM");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
-        self.0.iter().map(|&b| if b.is_ascii_graphic() { (b as char).to_string() } else { format!("\\x{b:02x}") }).collect()
+        self.0
+            .iter()
+            .map(|&b| {
+                if b.is_ascii_graphic() {
+                    (b as char).to_string()
+                } else {
+                    format!("\\x{b:02x}")
+                }
+            })
+            .collect()
     }
 }
 
@@ -133,10 +142,19 @@ pub struct Envelope<'a> {
 pub enum ArtifactError {
     /// File system error.
     #[error("cannot {action} `{}`: {source}", path.display())]
-    Io { action: &'static str, path: PathBuf, source: std::io::Error },
+    Io {
+        action: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
     /// Fewer bytes than the framing needs.
     #[error("truncated artifact: {what} needs {needed} bytes at offset {offset}, but the file has {len}")]
-    Truncated { what: &'static str, offset: usize, needed: usize, len: usize },
+    Truncated {
+        what: &'static str,
+        offset: usize,
+        needed: usize,
+        len: usize,
+    },
     /// Not an incflat artifact.
     #[error("not an incflat artifact: magic bytes are {found:02x?}, expected {MAGIC:02x?} (`IFLA`)")]
     BadMagic { found: [u8; 4] },
@@ -148,7 +166,11 @@ pub enum ArtifactError {
     WrongKind { expected: Kind, found: Kind },
     /// Payload schema version this build cannot read.
     #[error("unsupported {kind} schema version {found} (this build reads {supported:?})")]
-    UnsupportedSchema { kind: Kind, found: u16, supported: Vec<u16> },
+    UnsupportedSchema {
+        kind: Kind,
+        found: u16,
+        supported: Vec<u16>,
+    },
     /// Codec this build cannot read.
     #[error("unknown codec id {found} (this build reads codec {CODEC_BINCODE2_FIXINT_LE})")]
     UnknownCodec { found: u8 },
@@ -169,13 +191,23 @@ pub enum ArtifactError {
     Encode { part: &'static str, message: String },
     /// The artifact refers to another mesh.
     #[error("mesh mismatch: this {kind} artifact was made for mesh {found}, but the mesh given has digest {expected}")]
-    MeshMismatch { kind: Kind, expected: String, found: String },
+    MeshMismatch {
+        kind: Kind,
+        expected: String,
+        found: String,
+    },
 }
 
 /// Encodes an artifact.
 pub fn encode<P: Payload>(provenance: &Provenance, payload: &P) -> Result<Vec<u8>, ArtifactError> {
-    let prov = codec::encode(provenance).map_err(|message| ArtifactError::Encode { part: "provenance", message })?;
-    let body = codec::encode(payload).map_err(|message| ArtifactError::Encode { part: "payload", message })?;
+    let prov = codec::encode(provenance).map_err(|message| ArtifactError::Encode {
+        part: "provenance",
+        message,
+    })?;
+    let body = codec::encode(payload).map_err(|message| ArtifactError::Encode {
+        part: "payload",
+        message,
+    })?;
     Ok(frame(P::KIND, P::SCHEMA, &prov, &body))
 }
 
@@ -199,7 +231,10 @@ fn frame(kind: Kind, schema: u16, prov: &[u8], body: &[u8]) -> Vec<u8> {
 /// SHA-256 of the encoded payload of `payload` (what other artifacts record as
 /// `mesh_digest` for a MESH payload).
 pub fn payload_digest<P: Payload>(payload: &P) -> Result<Digest, ArtifactError> {
-    let body = codec::encode(payload).map_err(|message| ArtifactError::Encode { part: "payload", message })?;
+    let body = codec::encode(payload).map_err(|message| ArtifactError::Encode {
+        part: "payload",
+        message,
+    })?;
     Ok(sha256(&body))
 }
 
@@ -208,7 +243,12 @@ fn take<'a>(bytes: &'a [u8], offset: usize, n: usize, what: &'static str) -> Res
         .checked_add(n)
         .filter(|&end| end <= bytes.len())
         .map(|end| &bytes[offset..end])
-        .ok_or(ArtifactError::Truncated { what, offset, needed: n, len: bytes.len() })
+        .ok_or(ArtifactError::Truncated {
+            what,
+            offset,
+            needed: n,
+            len: bytes.len(),
+        })
 }
 
 fn read_len(bytes: &[u8], offset: usize, what: &'static str) -> Result<usize, ArtifactError> {
@@ -216,7 +256,12 @@ fn read_len(bytes: &[u8], offset: usize, what: &'static str) -> Result<usize, Ar
     let mut a = [0u8; 8];
     a.copy_from_slice(b);
     let n = u64::from_le_bytes(a);
-    usize::try_from(n).map_err(|_| ArtifactError::Truncated { what, offset, needed: usize::MAX, len: bytes.len() })
+    usize::try_from(n).map_err(|_| ArtifactError::Truncated {
+        what,
+        offset,
+        needed: usize::MAX,
+        len: bytes.len(),
+    })
 }
 
 /// Parses and verifies the envelope of any artifact kind: magic, versions,
@@ -231,14 +276,19 @@ pub fn read_envelope(bytes: &[u8]) -> Result<Envelope<'_>, ArtifactError> {
     let head = take(bytes, 0, FIXED_HEADER, "fixed header")?;
     let envelope_version = u16::from_le_bytes([head[4], head[5]]);
     if envelope_version != ENVELOPE_VERSION {
-        return Err(ArtifactError::UnsupportedEnvelope { found: envelope_version });
+        return Err(ArtifactError::UnsupportedEnvelope {
+            found: envelope_version,
+        });
     }
     let kind = Kind([head[6], head[7], head[8], head[9]]);
     let schema_version = u16::from_le_bytes([head[10], head[11]]);
     let codec_id = head[12];
     for (i, &b) in head[13..16].iter().enumerate() {
         if b != 0 {
-            return Err(ArtifactError::ReservedNonZero { index: 13 + i, value: b });
+            return Err(ArtifactError::ReservedNonZero {
+                index: 13 + i,
+                value: b,
+            });
         }
     }
     if codec_id != CODEC_BINCODE2_FIXINT_LE {
@@ -257,36 +307,69 @@ pub fn read_envelope(bytes: &[u8]) -> Result<Envelope<'_>, ArtifactError> {
     if stored != computed {
         let mut s = [0u8; 32];
         s.copy_from_slice(stored);
-        return Err(ArtifactError::ChecksumMismatch { stored: hex(&s), computed: hex(&computed) });
+        return Err(ArtifactError::ChecksumMismatch {
+            stored: hex(&s),
+            computed: hex(&computed),
+        });
     }
     if bytes.len() > sum_at + CHECKSUM_LEN {
-        return Err(ArtifactError::TrailingBytes { extra: bytes.len() - sum_at - CHECKSUM_LEN });
+        return Err(ArtifactError::TrailingBytes {
+            extra: bytes.len() - sum_at - CHECKSUM_LEN,
+        });
     }
-    let provenance: Provenance =
-        codec::decode(prov_bytes).map_err(|message| ArtifactError::Decode { part: "provenance", message })?;
+    let provenance: Provenance = codec::decode(prov_bytes).map_err(|message| ArtifactError::Decode {
+        part: "provenance",
+        message,
+    })?;
     let mut checksum = [0u8; 32];
     checksum.copy_from_slice(stored);
-    Ok(Envelope { envelope_version, kind, schema_version, codec: codec_id, provenance, payload, checksum })
+    Ok(Envelope {
+        envelope_version,
+        kind,
+        schema_version,
+        codec: codec_id,
+        provenance,
+        payload,
+        checksum,
+    })
 }
 
 /// Decodes an artifact of payload type `P` from bytes.
 pub fn decode<P: Payload>(bytes: &[u8]) -> Result<Artifact<P>, ArtifactError> {
     let env = read_envelope(bytes)?;
     if env.kind != P::KIND {
-        return Err(ArtifactError::WrongKind { expected: P::KIND, found: env.kind });
+        return Err(ArtifactError::WrongKind {
+            expected: P::KIND,
+            found: env.kind,
+        });
     }
     let supported = P::supported_schemas();
     if !supported.contains(&env.schema_version) {
-        return Err(ArtifactError::UnsupportedSchema { kind: env.kind, found: env.schema_version, supported });
+        return Err(ArtifactError::UnsupportedSchema {
+            kind: env.kind,
+            found: env.schema_version,
+            supported,
+        });
     }
-    let payload = P::decode_schema(env.schema_version, env.payload)
-        .map_err(|message| ArtifactError::Decode { part: "payload", message })?;
-    Ok(Artifact { provenance: env.provenance, payload, payload_digest: sha256(env.payload), file_digest: sha256(bytes) })
+    let payload = P::decode_schema(env.schema_version, env.payload).map_err(|message| ArtifactError::Decode {
+        part: "payload",
+        message,
+    })?;
+    Ok(Artifact {
+        provenance: env.provenance,
+        payload,
+        payload_digest: sha256(env.payload),
+        file_digest: sha256(bytes),
+    })
 }
 
 /// Reads and decodes an artifact file.
 pub fn read_artifact<P: Payload>(path: &Path) -> Result<Artifact<P>, ArtifactError> {
-    let bytes = std::fs::read(path).map_err(|source| ArtifactError::Io { action: "read", path: path.into(), source })?;
+    let bytes = std::fs::read(path).map_err(|source| ArtifactError::Io {
+        action: "read",
+        path: path.into(),
+        source,
+    })?;
     decode(&bytes)
 }
 
@@ -313,13 +396,20 @@ impl<P> Artifact<P> {
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ArtifactError> {
     let io = |action: &'static str, p: &Path| {
         let p = p.to_path_buf();
-        move |source| ArtifactError::Io { action, path: p, source }
+        move |source| ArtifactError::Io {
+            action,
+            path: p,
+            source,
+        }
     };
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "artifact".into());
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "artifact".into());
     let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp).map_err(io("create", &tmp))?;

@@ -116,8 +116,11 @@ impl Summary for v1::Geometry {
             ("components".into(), json!(comps)),
             ("vertices".into(), json!(self.primal_parent.len())),
             ("faces".into(), json!(self.dual_parent.len())),
-            ("generators".into(), json!({"handle": handles, "boundary": around,
-                "total_faces": self.generators.iter().map(|g| g.faces.len()).sum::<usize>()})),
+            (
+                "generators".into(),
+                json!({"handle": handles, "boundary": around,
+                "total_faces": self.generators.iter().map(|g| g.faces.len()).sum::<usize>()}),
+            ),
             ("boundary_loops".into(), json!(self.boundary_loops.len())),
         ]
     }

@@ -26,7 +26,7 @@ pub mod geometry;
 pub mod mesh;
 
 pub use envelope::{
-    decode, encode, payload_digest, read_artifact, read_envelope, write_atomic, write_artifact, Artifact,
+    decode, encode, payload_digest, read_artifact, read_envelope, write_artifact, write_atomic, Artifact,
     ArtifactError, Envelope, Kind, Payload, Provenance, ProvenanceInput, CODEC_BINCODE2_FIXINT_LE, ENVELOPE_VERSION,
     MAGIC,
 };

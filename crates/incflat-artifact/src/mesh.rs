@@ -102,11 +102,17 @@ impl Summary for v1::Mesh {
                        "genus": c.genus, "boundary_loops": c.n_boundary_loops})
             })
             .collect();
-        let findings: Vec<_> =
-            self.findings.iter().map(|f| json!({"code": f.code, "action": f.action, "count": f.count})).collect();
+        let findings: Vec<_> = self
+            .findings
+            .iter()
+            .map(|f| json!({"code": f.code, "action": f.action, "count": f.count}))
+            .collect();
         vec![
-            ("source".into(), json!({"file": self.source.file_name, "format": self.source.format,
-                "input_vertices": self.source.n_input_vertices, "input_polygons": self.source.n_input_polygons})),
+            (
+                "source".into(),
+                json!({"file": self.source.file_name, "format": self.source.format,
+                "input_vertices": self.source.n_input_vertices, "input_polygons": self.source.n_input_polygons}),
+            ),
             ("vertices".into(), json!(self.positions.len())),
             ("faces".into(), json!(self.faces.len())),
             ("components".into(), json!(comps)),

@@ -1,5 +1,7 @@
 //! Format tests: every DTO round-trips, and each kind of damage gets its own error.
 
+#![allow(clippy::unwrap_used)] // tests may panic on broken fixtures
+
 use incflat_artifact::*;
 
 fn sample_mesh() -> mesh::Mesh {
@@ -40,8 +42,16 @@ fn sample_geometry() -> geometry::Geometry {
         primal_parent: vec![u32::MAX, 0, 2],
         dual_parent: vec![u32::MAX, 1],
         leftover_edges: vec![3],
-        boundary_loops: vec![geometry::v1::BoundaryLoop { component: 0, vertices: vec![0, 1, 2] }],
-        generators: vec![geometry::v1::Generator { component: 0, kind: 0, index: 3, faces: vec![0, 1] }],
+        boundary_loops: vec![geometry::v1::BoundaryLoop {
+            component: 0,
+            vertices: vec![0, 1, 2],
+        }],
+        generators: vec![geometry::v1::Generator {
+            component: 0,
+            kind: 0,
+            index: 3,
+            faces: vec![0, 1],
+        }],
     }
 }
 
@@ -50,7 +60,12 @@ fn prov(mesh_digest: Digest) -> Provenance {
         producer: "test".into(),
         producer_version: "0.0.0".into(),
         config_json: "{}".into(),
-        inputs: vec![ProvenanceInput { role: "source".into(), kind: "FILE".into(), name: "tet.obj".into(), digest: [7; 32] }],
+        inputs: vec![ProvenanceInput {
+            role: "source".into(),
+            kind: "FILE".into(),
+            name: "tet.obj".into(),
+            digest: [7; 32],
+        }],
         mesh_digest,
         diagnostics: vec!["one note".into()],
     }
@@ -86,7 +101,10 @@ fn damaged_artifacts_get_their_own_errors() {
     b[0] = b'X';
     assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::BadMagic { .. })));
 
-    assert!(matches!(decode::<geometry::Geometry>(&bytes), Err(ArtifactError::WrongKind { .. })));
+    assert!(matches!(
+        decode::<geometry::Geometry>(&bytes),
+        Err(ArtifactError::WrongKind { .. })
+    ));
 
     // Changing header bytes also breaks the checksum, but header checks come first.
     let mut b = bytes.clone();
@@ -97,26 +115,44 @@ fn damaged_artifacts_get_their_own_errors() {
     }
     let mut b = bytes.clone();
     b[14] = 1;
-    assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::ReservedNonZero { index: 14, value: 1 })));
+    assert!(matches!(
+        decode::<mesh::Mesh>(&b),
+        Err(ArtifactError::ReservedNonZero { index: 14, value: 1 })
+    ));
     let mut b = bytes.clone();
     b[12] = 7;
-    assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::UnknownCodec { found: 7 })));
+    assert!(matches!(
+        decode::<mesh::Mesh>(&b),
+        Err(ArtifactError::UnknownCodec { found: 7 })
+    ));
     let mut b = bytes.clone();
     b[4] = 2;
-    assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::UnsupportedEnvelope { found: 2 })));
+    assert!(matches!(
+        decode::<mesh::Mesh>(&b),
+        Err(ArtifactError::UnsupportedEnvelope { found: 2 })
+    ));
 
     let mut b = bytes.clone();
     let mid = b.len() / 2;
     b[mid] ^= 0x40;
-    assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::ChecksumMismatch { .. })));
+    assert!(matches!(
+        decode::<mesh::Mesh>(&b),
+        Err(ArtifactError::ChecksumMismatch { .. })
+    ));
 
     for cut in [3, 15, 20, bytes.len() / 2, bytes.len() - 1] {
         let e = decode::<mesh::Mesh>(&bytes[..cut]).unwrap_err();
-        assert!(matches!(e, ArtifactError::Truncated { .. } | ArtifactError::BadMagic { .. }), "cut {cut}: {e}");
+        assert!(
+            matches!(e, ArtifactError::Truncated { .. } | ArtifactError::BadMagic { .. }),
+            "cut {cut}: {e}"
+        );
     }
     let mut b = bytes.clone();
     b.push(0);
-    assert!(matches!(decode::<mesh::Mesh>(&b), Err(ArtifactError::TrailingBytes { extra: 1 })));
+    assert!(matches!(
+        decode::<mesh::Mesh>(&b),
+        Err(ArtifactError::TrailingBytes { extra: 1 })
+    ));
 }
 
 #[test]
@@ -136,7 +172,9 @@ fn unsupported_schema_is_named() {
     let sum = sha256(&out);
     out.extend_from_slice(&sum);
     match decode::<mesh::Mesh>(&out) {
-        Err(ArtifactError::UnsupportedSchema { found: 99, supported, .. }) => assert_eq!(supported, vec![1]),
+        Err(ArtifactError::UnsupportedSchema {
+            found: 99, supported, ..
+        }) => assert_eq!(supported, vec![1]),
         other => panic!("{other:?}"),
     }
 }
@@ -159,7 +197,10 @@ fn atomic_write_leaves_no_temporary_and_replaces() {
     write_atomic(&p, &bytes).unwrap();
     write_atomic(&p, &bytes).unwrap();
     assert_eq!(read_artifact::<mesh::Mesh>(&p).unwrap().payload, m);
-    let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+    let names: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
     assert_eq!(names.len(), 1, "{names:?}");
     // Writing into a missing folder fails cleanly and creates nothing.
     let bad = dir.path().join("missing").join("x.art");

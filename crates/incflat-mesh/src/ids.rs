@@ -91,11 +91,17 @@ impl<I: Idx, T> Default for IndexVec<I, T> {
 impl<I: Idx, T> IndexVec<I, T> {
     /// An empty container.
     pub fn new() -> Self {
-        Self { raw: Vec::new(), _marker: PhantomData }
+        Self {
+            raw: Vec::new(),
+            _marker: PhantomData,
+        }
     }
     /// Wraps a plain vector; element `i` gets id `I::new(i)`.
     pub fn from_vec(raw: Vec<T>) -> Self {
-        Self { raw, _marker: PhantomData }
+        Self {
+            raw,
+            _marker: PhantomData,
+        }
     }
     /// `n` copies of `value`.
     pub fn from_elem(value: T, n: usize) -> Self

@@ -32,16 +32,29 @@ pub enum TopologyError {
     Empty,
     /// A face refers to a vertex that does not exist.
     #[error("face {face} refers to vertex {vertex}, but the mesh has {n_vertices} vertices")]
-    VertexOutOfRange { face: FaceId, vertex: u32, n_vertices: usize },
+    VertexOutOfRange {
+        face: FaceId,
+        vertex: u32,
+        n_vertices: usize,
+    },
     /// A face uses one vertex twice.
     #[error("face {face} repeats vertex {vertex}")]
     RepeatedVertex { face: FaceId, vertex: VertexId },
     /// An edge is shared by more than two faces.
     #[error("edge ({a}, {b}) is shared by {} faces ({}); a manifold edge has at most two", faces.len(), list(faces))]
-    NonManifoldEdge { a: VertexId, b: VertexId, faces: Vec<FaceId> },
+    NonManifoldEdge {
+        a: VertexId,
+        b: VertexId,
+        faces: Vec<FaceId>,
+    },
     /// Two faces traverse an edge in the same direction.
     #[error("faces {f0} and {f1} both traverse edge {a} -> {b}: inconsistent orientation")]
-    InconsistentOrientation { a: VertexId, b: VertexId, f0: FaceId, f1: FaceId },
+    InconsistentOrientation {
+        a: VertexId,
+        b: VertexId,
+        f0: FaceId,
+        f1: FaceId,
+    },
     /// The faces around a vertex form more than one fan.
     #[error("vertex {vertex} is non-manifold: its faces form {fans} separate fans")]
     NonManifoldVertex { vertex: VertexId, fans: usize },
@@ -88,19 +101,28 @@ impl ManifoldMesh {
             let face = FaceId::new(fi);
             for &v in f {
                 if v as usize >= n_vertices {
-                    return Err(TopologyError::VertexOutOfRange { face, vertex: v, n_vertices });
+                    return Err(TopologyError::VertexOutOfRange {
+                        face,
+                        vertex: v,
+                        n_vertices,
+                    });
                 }
                 used[v as usize] = true;
             }
             for i in 0..3 {
                 if f[i] == f[(i + 1) % 3] {
-                    return Err(TopologyError::RepeatedVertex { face, vertex: VertexId(f[i]) });
+                    return Err(TopologyError::RepeatedVertex {
+                        face,
+                        vertex: VertexId(f[i]),
+                    });
                 }
             }
             fvs.push([VertexId(f[0]), VertexId(f[1]), VertexId(f[2])]);
         }
         if let Some(v) = used.iter().position(|u| !u) {
-            return Err(TopologyError::UnreferencedVertex { vertex: VertexId::new(v) });
+            return Err(TopologyError::UnreferencedVertex {
+                vertex: VertexId::new(v),
+            });
         }
 
         // Group directed face halfedges by undirected edge; sorting keeps it deterministic.
@@ -179,7 +201,13 @@ impl ManifoldMesh {
             }
         }
         let face_halfedges: FaceData<[HalfedgeId; 3]> = (0..nf)
-            .map(|f| [HalfedgeId(slot_he[3 * f]), HalfedgeId(slot_he[3 * f + 1]), HalfedgeId(slot_he[3 * f + 2])])
+            .map(|f| {
+                [
+                    HalfedgeId(slot_he[3 * f]),
+                    HalfedgeId(slot_he[3 * f + 1]),
+                    HalfedgeId(slot_he[3 * f + 2]),
+                ]
+            })
             .collect();
 
         let nh = he_tail.len();
@@ -215,7 +243,10 @@ impl ManifoldMesh {
         }
         for (v, &n) in n_boundary_out.iter().enumerate() {
             if n > 1 {
-                return Err(TopologyError::NonManifoldVertex { vertex: VertexId::new(v), fans: n });
+                return Err(TopologyError::NonManifoldVertex {
+                    vertex: VertexId::new(v),
+                    fans: n,
+                });
             }
         }
         for f in 0..nf {
@@ -244,7 +275,11 @@ impl ManifoldMesh {
                 }
             }
             if n != corner_count[v.idx()] {
-                let fans = if n == 0 { 2 } else { corner_count[v.idx()].div_ceil(n).max(2) };
+                let fans = if n == 0 {
+                    2
+                } else {
+                    corner_count[v.idx()].div_ceil(n).max(2)
+                };
                 return Err(TopologyError::NonManifoldVertex { vertex: v, fans });
             }
         }
@@ -430,7 +465,10 @@ impl ManifoldMesh {
     #[inline]
     pub fn edge_faces(&self, e: EdgeId) -> (FaceId, Option<FaceId>) {
         let h = self.edge_halfedge(e);
-        (self.he_face[h].expect("halfedge 2e is interior"), self.he_face[h.twin()])
+        (
+            self.he_face[h].expect("halfedge 2e is interior"),
+            self.he_face[h.twin()],
+        )
     }
     /// True when `e` has a single face.
     #[inline]
@@ -447,7 +485,11 @@ impl ManifoldMesh {
     /// ends with the boundary halfedge (no face) along the other.
     pub fn outgoing(&self, v: VertexId) -> Outgoing<'_> {
         let start = self.vertex_first_out[v];
-        Outgoing { mesh: self, start, current: Some(start) }
+        Outgoing {
+            mesh: self,
+            start,
+            current: Some(start),
+        }
     }
     /// Number of outgoing halfedges of `v` (its faces, plus one on the boundary).
     pub fn vertex_degree(&self, v: VertexId) -> usize {
@@ -456,7 +498,11 @@ impl ManifoldMesh {
     /// The neighbouring faces of `f` across its halfedges `[0, 1, 2]`.
     pub fn face_neighbors(&self, f: FaceId) -> [Option<FaceId>; 3] {
         let hs = self.face_halfedges[f];
-        [self.he_face[hs[0].twin()], self.he_face[hs[1].twin()], self.he_face[hs[2].twin()]]
+        [
+            self.he_face[hs[0].twin()],
+            self.he_face[hs[1].twin()],
+            self.he_face[hs[2].twin()],
+        ]
     }
 
     /// The boundary loops, each as its interior halfedges in walking order (surface
@@ -482,7 +528,12 @@ impl ManifoldMesh {
             }
             // Interior walk = twins in reverse order.
             let mut walk: Vec<HalfedgeId> = bl.iter().rev().map(|b| b.twin()).collect();
-            let imin = walk.iter().enumerate().min_by_key(|(_, h)| **h).map(|(i, _)| i).unwrap_or(0);
+            let imin = walk
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, h)| **h)
+                .map(|(i, _)| i)
+                .unwrap_or(0);
             walk.rotate_left(imin);
             loops.push(walk);
         }

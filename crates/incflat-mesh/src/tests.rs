@@ -43,7 +43,10 @@ fn tetrahedron_is_closed_genus_zero() {
 fn torus_grid_has_genus_one() {
     let m = ManifoldMesh::new(20, &torus(4, 5)).unwrap();
     let t = m.component_topology();
-    assert_eq!((t[0].euler_characteristic, t[0].genus, t[0].n_boundary_loops), (0, 1, 0));
+    assert_eq!(
+        (t[0].euler_characteristic, t[0].genus, t[0].n_boundary_loops),
+        (0, 1, 0)
+    );
     assert_eq!(m.n_edges(), 60);
 }
 
@@ -79,11 +82,18 @@ fn errors_name_the_element() {
     assert_eq!(ManifoldMesh::new(3, &[]).unwrap_err(), TopologyError::Empty);
     assert!(matches!(
         ManifoldMesh::new(3, &[[0, 1, 3]]).unwrap_err(),
-        TopologyError::VertexOutOfRange { face: FaceId(0), vertex: 3, .. }
+        TopologyError::VertexOutOfRange {
+            face: FaceId(0),
+            vertex: 3,
+            ..
+        }
     ));
     assert!(matches!(
         ManifoldMesh::new(3, &[[0, 1, 1]]).unwrap_err(),
-        TopologyError::RepeatedVertex { face: FaceId(0), vertex: VertexId(1) }
+        TopologyError::RepeatedVertex {
+            face: FaceId(0),
+            vertex: VertexId(1)
+        }
     ));
     let fan3 = [[0, 1, 2], [1, 0, 3], [0, 1, 4]];
     match ManifoldMesh::new(5, &fan3).unwrap_err() {
@@ -95,19 +105,29 @@ fn errors_name_the_element() {
     }
     assert!(matches!(
         ManifoldMesh::new(4, &[[0, 1, 2], [0, 1, 3]]).unwrap_err(),
-        TopologyError::InconsistentOrientation { f0: FaceId(0), f1: FaceId(1), .. }
+        TopologyError::InconsistentOrientation {
+            f0: FaceId(0),
+            f1: FaceId(1),
+            ..
+        }
     ));
     // Bowtie: two triangles touching at vertex 0.
     assert!(matches!(
         ManifoldMesh::new(5, &[[0, 1, 2], [0, 3, 4]]).unwrap_err(),
-        TopologyError::NonManifoldVertex { vertex: VertexId(0), .. }
+        TopologyError::NonManifoldVertex {
+            vertex: VertexId(0),
+            ..
+        }
     ));
     // Two tetrahedra sharing vertex 0 (closed fans).
     let mut two: Vec<[u32; 3]> = tetra();
     two.extend(tetra().iter().map(|f| f.map(|v| if v == 0 { 0 } else { v + 3 })));
     assert!(matches!(
         ManifoldMesh::new(7, &two).unwrap_err(),
-        TopologyError::NonManifoldVertex { vertex: VertexId(0), .. }
+        TopologyError::NonManifoldVertex {
+            vertex: VertexId(0),
+            ..
+        }
     ));
     assert!(matches!(
         ManifoldMesh::new(5, &tetra()).unwrap_err(),
@@ -133,5 +153,8 @@ fn edge_numbering_follows_face_order() {
     // Face 0 = [0, 2, 1] introduces edges 0, 1, 2 in halfedge order.
     assert_eq!(m.edge_vertices(EdgeId(0)), [VertexId(0), VertexId(2)]);
     assert_eq!(m.edge_vertices(EdgeId(1)), [VertexId(2), VertexId(1)]);
-    assert_eq!(m.face_halfedges(FaceId(0)), [HalfedgeId(0), HalfedgeId(2), HalfedgeId(4)]);
+    assert_eq!(
+        m.face_halfedges(FaceId(0)),
+        [HalfedgeId(0), HalfedgeId(2), HalfedgeId(4)]
+    );
 }

@@ -38,19 +38,31 @@ pub struct StageError {
 impl StageError {
     /// Invalid user input.
     pub fn input(error: impl Into<anyhow::Error>) -> Self {
-        Self { failure: Failure::InvalidInput, error: error.into() }
+        Self {
+            failure: Failure::InvalidInput,
+            error: error.into(),
+        }
     }
     /// Numerical failure.
     pub fn numerical(error: impl Into<anyhow::Error>) -> Self {
-        Self { failure: Failure::Numerical, error: error.into() }
+        Self {
+            failure: Failure::Numerical,
+            error: error.into(),
+        }
     }
     /// I/O or internal error.
     pub fn other(error: impl Into<anyhow::Error>) -> Self {
-        Self { failure: Failure::Other, error: error.into() }
+        Self {
+            failure: Failure::Other,
+            error: error.into(),
+        }
     }
     /// Adds context, keeping the class.
     pub fn context(self, c: impl std::fmt::Display + Send + Sync + 'static) -> Self {
-        Self { failure: self.failure, error: self.error.context(c) }
+        Self {
+            failure: self.failure,
+            error: self.error.context(c),
+        }
     }
 }
 
@@ -95,6 +107,10 @@ pub fn load_config<C: DeserializeOwned + Default>(path: Option<&Path>) -> Result
     toml::from_str(&text).map_err(|e| StageError::input(e).context(format!("invalid config `{}`", path.display())))
 }
 
+/// The configuration of a stage that has no options (recorded as `{}`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+pub struct NoConfig {}
+
 /// The config as canonical JSON (field order of the struct), for provenance.
 pub fn config_json<C: Serialize>(config: &C) -> String {
     serde_json::to_string(config).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
@@ -102,14 +118,21 @@ pub fn config_json<C: Serialize>(config: &C) -> String {
 
 /// The base name of a path, never the path itself (provenance holds no paths).
 pub fn base_name(path: &Path) -> String {
-    path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default()
+    path.file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
 }
 
 /// Reads an input artifact and describes it for the provenance block.
 pub fn read_input<P: Payload>(path: &Path, role: &str) -> Result<(Artifact<P>, ProvenanceInput), StageError> {
     let a = incflat_artifact::read_artifact::<P>(path)
         .map_err(|e| StageError::from(e).context(format!("reading {role} artifact `{}`", path.display())))?;
-    let input = ProvenanceInput { role: role.into(), kind: P::KIND.as_str(), name: String::new(), digest: a.file_digest };
+    let input = ProvenanceInput {
+        role: role.into(),
+        kind: P::KIND.as_str(),
+        name: String::new(),
+        digest: a.file_digest,
+    };
     Ok((a, input))
 }
 

@@ -225,9 +225,17 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
             if group.len() > 1 && raw.positions[group[0] as usize].iter().all(|x| x.is_finite()) {
                 n_dup += group.len() - 1;
                 if ex.len() < MAX_EXAMPLES {
+                    let mut ids = group
+                        .iter()
+                        .take(8)
+                        .map(|v| v.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ");
+                    if group.len() > 8 {
+                        ids += &format!(", ... ({} in all)", group.len());
+                    }
                     ex.push(format!(
-                        "vertices {} share position {:?}",
-                        group.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "),
+                        "vertices {ids} share position {:?}",
                         raw.positions[group[0] as usize]
                     ));
                 }

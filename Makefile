@@ -1,0 +1,60 @@
+# incflat: the artifact DAG. Cargo decides when Rust code is stale; make decides
+# which artifacts are stale. Logic lives in Rust, not here.
+#
+#   make run                      # the default mesh through every stage -> out/<name>/
+#   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
+#   make test                     # the whole test suite (what CI runs)
+#   make lint                     # rustfmt check and clippy -D warnings
+#   make fixtures                 # regenerate fixtures/meshes from incflat-testkit
+#   make inspect ART=out/x/mesh.art
+.DELETE_ON_ERROR:
+.SECONDARY:
+.SUFFIXES:
+MAKEFLAGS += --no-builtin-rules
+
+CARGO   ?= cargo
+PROFILE ?= release
+BIN     := target/$(PROFILE)
+MESH    ?= fixtures/meshes/double_torus.obj
+NAME    := $(basename $(notdir $(MESH)))
+OUT     ?= out
+DIR     := $(OUT)/$(NAME)
+# WELD=1 merges exactly duplicated vertex positions at import.
+WELD    ?=
+WELD_FLAG := $(if $(WELD),--weld,)
+
+STAGE_BINS := mesh-io discrete-geometry incflat-inspect
+
+.PHONY: run build test lint fixtures inspect clean-out
+run: $(DIR)/geometry.art
+	@echo "incflat: artifacts of $(MESH) are in $(DIR)/"
+
+# Runs every time; cargo relinks a binary only when its code changed, so a stage
+# reruns exactly when its own binary (or an input) is newer than its output.
+build:
+	$(CARGO) build --profile $(PROFILE) --locked --workspace --bins --quiet
+
+$(addprefix $(BIN)/,$(STAGE_BINS)): build ; @:
+
+$(DIR)/mesh.art: $(MESH) $(BIN)/mesh-io
+	@mkdir -p $(@D)
+	$(BIN)/mesh-io import $(WELD_FLAG) $< --output $@
+
+$(DIR)/geometry.art: $(DIR)/mesh.art $(BIN)/discrete-geometry
+	$(BIN)/discrete-geometry --mesh $< --output $@
+
+test:
+	$(CARGO) test --workspace --release --locked
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
+
+fixtures:
+	$(CARGO) run --quiet -p incflat-testkit --bin gen-fixtures -- fixtures/meshes
+
+inspect: $(BIN)/incflat-inspect
+	$(BIN)/incflat-inspect $(ART)
+
+clean-out:
+	rm -rf $(OUT)
