@@ -23,10 +23,10 @@ DIR     := $(OUT)/$(NAME)
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry incflat-inspect
+STAGE_BINS := mesh-io discrete-geometry cone-flatten incflat-inspect
 
 .PHONY: run build test lint fixtures inspect clean-out
-run: $(DIR)/geometry.art
+run: $(DIR)/candidates.art
 	@echo "incflat: artifacts of $(MESH) are in $(DIR)/"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
@@ -42,6 +42,10 @@ $(DIR)/mesh.art: $(MESH) $(BIN)/mesh-io
 
 $(DIR)/geometry.art: $(DIR)/mesh.art $(BIN)/discrete-geometry
 	$(BIN)/discrete-geometry --mesh $< --output $@
+
+$(DIR)/candidates.art: $(DIR)/mesh.art $(DIR)/geometry.art config/cone-flatten.toml $(BIN)/cone-flatten
+	$(BIN)/cone-flatten --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --config config/cone-flatten.toml \
+		--stats $(DIR)/candidates.stats.json --output $@
 
 test:
 	$(CARGO) test --workspace --release --locked

@@ -27,6 +27,8 @@ impl Kind {
     pub const MESH: Kind = Kind(*b"MESH");
     /// The geometry artifact written by `discrete-geometry`.
     pub const GEOM: Kind = Kind(*b"GEOM");
+    /// The cone candidates written by `cone-flatten`.
+    pub const CAND: Kind = Kind(*b"CAND");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

@@ -20,6 +20,7 @@
 //! ..      checksum         32 bytes: SHA-256 of every byte before it
 //! ```
 
+pub mod candidates;
 pub mod codec;
 mod envelope;
 pub mod geometry;

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use incflat_artifact::{geometry, hex, mesh, read_envelope, Artifact, Kind, Payload, Summary};
+use incflat_artifact::{candidates, geometry, hex, mesh, read_envelope, Artifact, Kind, Payload, Summary};
 use incflat_stage::StageError;
 use serde_json::{json, Value};
 
@@ -39,6 +39,7 @@ fn main() -> ExitCode {
         let summary = match env.kind {
             Kind::MESH => summarize::<mesh::Mesh>(&bytes)?,
             Kind::GEOM => summarize::<geometry::Geometry>(&bytes)?,
+            Kind::CAND => summarize::<candidates::Candidates>(&bytes)?,
             _ => vec![("note".into(), json!("payload kind unknown to this build; header only"))],
         };
         let p = &env.provenance;

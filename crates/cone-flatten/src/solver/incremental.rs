@@ -1,0 +1,342 @@
+//! The incremental path: one numeric factorization of the full-size KKT
+//! matrix for a base set `C_0`, constraints added since then handled by a
+//! bordered (Schur-complement) update with a dense Cholesky factor of `G = -S`.
+
+use std::time::Instant;
+
+use super::factor::KktFactor;
+use super::problem::Problem;
+use super::{RefactorReason, SolveError, SolverOptions};
+
+/// One bordered constraint: vertex, sparse `z = Lf^{-1} P^T bhat` and `bhat . w0`.
+struct BorderRow {
+    vertex: usize,
+    z_idx: Vec<u32>,
+    z_val: Vec<f64>,
+    bw0: f64,
+}
+
+pub(super) struct Incremental {
+    factor: KktFactor,
+    /// Constraint set of the base factorization.
+    base_c: Vec<bool>,
+    /// Current constraint set `C_0 ∪ N`.
+    cur_c: Vec<bool>,
+    /// The right-hand side `d` last seen for every currently constrained vertex.
+    cur_d: Vec<f64>,
+    /// `w0 = M_0^{-1} [0; s d]` with the right-hand side on `C_0` only (original order).
+    w0: Vec<f64>,
+    border: Vec<BorderRow>,
+    /// Dense Cholesky factor `R` of `G` (lower, packed by rows).
+    chol: Vec<f64>,
+    /// Dense scratch (permuted order), kept all zeros between uses.
+    work: Vec<f64>,
+    mark: Vec<bool>,
+    reached: Vec<usize>,
+    row_buf: Vec<(usize, f64)>,
+    /// Weighted border flops spent since the last factorization (ski-rental policy).
+    spent: f64,
+}
+
+/// What happened while bringing the state up to date with a call.
+#[derive(Default)]
+pub(super) struct UpdateReport {
+    pub(super) refactor: Option<RefactorReason>,
+    pub(super) added: usize,
+    pub(super) rhs_resolve: bool,
+    pub(super) t_factor: f64,
+    pub(super) t_update: f64,
+    pub(super) t_solve: f64,
+    pub(super) update_flops: f64,
+}
+
+/// Relative size below which the new pivot of the dense Cholesky of `G`
+/// is considered lost to cancellation (the constraint is then nearly
+/// dependent on the base ones under the base factorization's accuracy).
+const CANCEL_TOL: f64 = 1e-8;
+
+/// Cost of one border flop (sparse gathers and scatters, scalar code) in
+/// units of one flop of faer's supernodal factorization (dense SIMD
+/// kernels). Measured on fandisk / elephant: 7 to 25.
+const BORDER_FLOP_WEIGHT: f64 = 16.0;
+
+impl Incremental {
+    pub(super) fn new(p: &Problem) -> Result<Self, SolveError> {
+        let factor = KktFactor::new(p)?;
+        let dim = factor.dim;
+        let ns = factor.n_super();
+        Ok(Self {
+            factor,
+            base_c: vec![false; p.n],
+            cur_c: vec![false; p.n],
+            cur_d: vec![0.0; p.n],
+            w0: vec![0.0; dim],
+            border: Vec::new(),
+            chol: Vec::new(),
+            work: vec![0.0; dim],
+            mark: vec![false; ns],
+            reached: Vec::new(),
+            row_buf: Vec::new(),
+            spent: 0.0,
+        })
+    }
+
+    pub(super) fn factor(&self) -> &KktFactor {
+        &self.factor
+    }
+
+    fn border_len(&self) -> usize {
+        self.border.iter().map(|r| r.z_idx.len()).sum()
+    }
+
+    pub(super) fn bordered(&self) -> usize {
+        self.border.len()
+    }
+
+    /// Brings the factorization / border up to date with `(c, d)`.
+    pub(super) fn update(
+        &mut self,
+        p: &Problem,
+        c: &[bool],
+        d: &[f64],
+        opts: &SolverOptions,
+    ) -> Result<UpdateReport, SolveError> {
+        let mut rep = UpdateReport::default();
+        let mut reason = None;
+        if !self.factor.factored {
+            reason = Some(RefactorReason::Initial);
+        } else if (0..p.n).any(|i| self.cur_c[i] && !c[i]) {
+            reason = Some(RefactorReason::NotSuperset);
+        }
+        let new: Vec<usize> = (0..p.n).filter(|&i| c[i] && !self.cur_c[i]).collect();
+        if reason.is_none() && (!new.is_empty() || !self.border.is_empty()) {
+            if self.border.len() + new.len() > opts.max_bordered {
+                reason = Some(RefactorReason::BorderCap);
+            } else {
+                // Ski rental: refactor once the border work spent since the last
+                // factorization plus the estimate for this call exceeds the cost
+                // of a refactorization.
+                let mut est = 0.0;
+                let mut zlen = self.border_len();
+                for (t, &i) in new.iter().enumerate() {
+                    let (f, l) = self.factor.path_estimate(p.lap.rows(i).iter().copied());
+                    est += f + ((self.border.len() + t + 1) * l) as f64;
+                    zlen += l;
+                }
+                let nb = (self.border.len() + new.len()) as f64;
+                est += 2.0 * zlen as f64 + nb * nb;
+                let refactor_cost = self.factor.factor_flops + 4.0 * self.factor.factor_len as f64;
+                if self.spent + BORDER_FLOP_WEIGHT * est > opts.refactor_ratio * refactor_cost {
+                    reason = Some(RefactorReason::CostModel);
+                }
+            }
+        }
+        if reason.is_none() {
+            // d changed on the base set: recompute w0 (one solve), no refactorization.
+            let base_changed = (0..p.n).any(|i| self.base_c[i] && self.cur_d[i].to_bits() != d[i].to_bits());
+            for i in 0..p.n {
+                if c[i] {
+                    self.cur_d[i] = d[i];
+                }
+            }
+            if base_changed {
+                let t = Instant::now();
+                self.compute_w0(p);
+                for row in &mut self.border {
+                    row.bw0 = p.bhat_dot(row.vertex, &self.w0[..p.n]);
+                }
+                rep.rhs_resolve = true;
+                rep.t_solve += t.elapsed().as_secs_f64();
+            }
+            let t = Instant::now();
+            for &i in &new {
+                match self.add_row(p, i) {
+                    Some(f) => {
+                        rep.update_flops += f;
+                        rep.added += 1;
+                    }
+                    None => {
+                        reason = Some(RefactorReason::Cancellation);
+                        break;
+                    }
+                }
+            }
+            rep.t_update += t.elapsed().as_secs_f64();
+            // Charge this call's border work (row updates and the per-solve border terms).
+            let nb = self.border.len() as f64;
+            self.spent += BORDER_FLOP_WEIGHT * (rep.update_flops + 2.0 * self.border_len() as f64 + nb * nb);
+        }
+        if let Some(r) = reason {
+            let t = Instant::now();
+            self.factor.factorize(p, c)?;
+            rep.t_factor += t.elapsed().as_secs_f64();
+            let t = Instant::now();
+            self.base_c.copy_from_slice(c);
+            self.cur_c.copy_from_slice(c);
+            for i in 0..p.n {
+                self.cur_d[i] = if c[i] { d[i] } else { 0.0 };
+            }
+            self.border.clear();
+            self.chol.clear();
+            self.spent = 0.0;
+            self.compute_w0(p);
+            rep.t_solve += t.elapsed().as_secs_f64();
+            rep.refactor = Some(r);
+            rep.added = 0;
+        }
+        Ok(rep)
+    }
+
+    fn compute_w0(&mut self, p: &Problem) {
+        self.w0.iter_mut().for_each(|x| *x = 0.0);
+        for (k, &v) in p.lam_vertex.iter().enumerate() {
+            if self.base_c[v] {
+                self.w0[p.n + k] = p.scale[v] * self.cur_d[v];
+            }
+        }
+        self.factor.solve(&mut self.w0);
+    }
+
+    /// Adds vertex `i` to the border; `None` if its Schur pivot is lost to cancellation.
+    fn add_row(&mut self, p: &Problem, i: usize) -> Option<f64> {
+        p.bhat_row(i, &mut self.row_buf);
+        let (z_idx, z_val, mut flops) =
+            self.factor
+                .sparse_forward(&self.row_buf, &mut self.work, &mut self.mark, &mut self.reached);
+        let diag = self.factor.diag();
+        let mut gjj = 0.0;
+        let mut gabs = 0.0;
+        for (&q, &z) in z_idx.iter().zip(&z_val) {
+            let q = q as usize;
+            let w = z / diag[q];
+            self.work[q] = w;
+            gjj += z * w;
+            gabs += (z * w).abs();
+        }
+        let nb = self.border.len();
+        let mut g = Vec::with_capacity(nb);
+        for row in &self.border {
+            let mut acc = 0.0;
+            for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
+                acc += z * self.work[q as usize];
+            }
+            g.push(acc);
+            flops += row.z_idx.len() as f64;
+        }
+        for &q in &z_idx {
+            self.work[q as usize] = 0.0;
+        }
+        // l = R^{-1} g, l_jj = sqrt(g_jj - |l|^2).
+        let mut l = g;
+        let mut ll = 0.0;
+        for r in 0..nb {
+            let off = r * (r + 1) / 2;
+            let mut acc = l[r];
+            for c in 0..r {
+                acc -= self.chol[off + c] * l[c];
+            }
+            acc /= self.chol[off + r];
+            l[r] = acc;
+            ll += acc * acc;
+        }
+        flops += (nb * nb) as f64 / 2.0;
+        let piv = gjj - ll;
+        if !piv.is_finite() || piv <= CANCEL_TOL * gabs {
+            return None;
+        }
+        self.chol.extend_from_slice(&l);
+        self.chol.push(piv.sqrt());
+        let bw0 = p.bhat_dot(i, &self.w0[..p.n]);
+        self.border.push(BorderRow {
+            vertex: i,
+            z_idx,
+            z_val,
+            bw0,
+        });
+        self.cur_c[i] = true;
+        Some(flops)
+    }
+
+    /// Solves `G y = b` in place with the dense Cholesky factor.
+    fn chol_solve(&self, y: &mut [f64]) {
+        let nb = self.border.len();
+        for r in 0..nb {
+            let off = r * (r + 1) / 2;
+            let mut acc = y[r];
+            for c in 0..r {
+                acc -= self.chol[off + c] * y[c];
+            }
+            y[r] = acc / self.chol[off + r];
+        }
+        for r in (0..nb).rev() {
+            let off = r * (r + 1) / 2;
+            y[r] /= self.chol[off + r];
+            let yr = y[r];
+            for c in 0..r {
+                y[c] -= self.chol[off + c] * yr;
+            }
+        }
+    }
+
+    /// Given `w = M_0r^{-1} r` (with `r`'s border multiplier rows zeroed) and
+    /// `t = r_N - B_N w`, completes the bordered solve in place: `w` becomes the
+    /// solution of the current KKT system for right-hand side `r`.
+    fn finish(&mut self, p: &Problem, w: &mut [f64], mut t: Vec<f64>) {
+        if self.border.is_empty() {
+            return;
+        }
+        // S y = t with S = -G  =>  y = -G^{-1} t.
+        self.chol_solve(&mut t);
+        let y: Vec<f64> = t.iter().map(|x| -x).collect();
+        // w -= M_0r^{-1} B_N^T y = P Lf^{-T} Df^{-1} sum_i y_i z_i.
+        for (row, &yi) in self.border.iter().zip(&y) {
+            for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
+                self.work[q as usize] += yi * z;
+            }
+        }
+        self.factor.diag_solve(&mut self.work);
+        self.factor.backward(&mut self.work);
+        for (q, &o) in self.factor.fwd().iter().enumerate() {
+            w[o] -= self.work[q];
+            self.work[q] = 0.0;
+        }
+        for (row, &yi) in self.border.iter().zip(&y) {
+            if let Some(k) = p.lam_of(row.vertex) {
+                w[p.n + k] = yi;
+            }
+        }
+    }
+
+    /// The solution of the current system in scaled KKT coordinates `[u; mu]`.
+    pub(super) fn initial(&mut self, p: &Problem) -> Vec<f64> {
+        let mut w = self.w0.clone();
+        let t: Vec<f64> = self
+            .border
+            .iter()
+            .map(|row| p.scale[row.vertex] * self.cur_d[row.vertex] - row.bw0)
+            .collect();
+        self.finish(p, &mut w, t);
+        w
+    }
+
+    /// Applies the inverse of the current KKT matrix to a residual `r` (scaled coordinates).
+    pub(super) fn apply_inverse(&mut self, p: &Problem, r: &[f64]) -> Vec<f64> {
+        let mut w = r.to_vec();
+        let mut rn = Vec::with_capacity(self.border.len());
+        for row in &self.border {
+            if let Some(k) = p.lam_of(row.vertex) {
+                rn.push(w[p.n + k]);
+                w[p.n + k] = 0.0;
+            }
+        }
+        self.factor.solve(&mut w);
+        let t: Vec<f64> = self
+            .border
+            .iter()
+            .zip(&rn)
+            .map(|(row, &r)| r - p.bhat_dot(row.vertex, &w[..p.n]))
+            .collect();
+        self.finish(p, &mut w, t);
+        w
+    }
+}
