@@ -36,6 +36,11 @@ const ALLOWED: &[(&str, &str)] = &[
     ("discrete-geometry", "incflat-artifact"),
     ("discrete-geometry", "incflat-stage"),
     ("discrete-geometry", "mesh-io"),
+    ("cone-flatten", "incflat-mesh"),
+    ("cone-flatten", "incflat-artifact"),
+    ("cone-flatten", "incflat-stage"),
+    ("cone-flatten", "mesh-io"),
+    ("cone-flatten", "discrete-geometry"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];
