@@ -105,6 +105,7 @@ pub(crate) fn flatten_component(
     cfg: &FlattenConfig,
     component: u32,
     history: &mut Vec<StepRecord>,
+    progress: &mut dyn FnMut(&StepRecord),
 ) -> Result<ComponentOutcome, FlattenError> {
     let n = p.n();
     let kind = match cfg.solver {
@@ -156,6 +157,9 @@ pub(crate) fn flatten_component(
             if saturate(&mut s, trigger, cfg.saturation_value, closed) {
                 let seconds = s.solve(component)?;
                 history.push(s.record(component, eps, 0, 0, seconds));
+                if let Some(last) = history.last() {
+                    progress(last);
+                }
                 continue;
             }
         }
@@ -250,6 +254,9 @@ pub(crate) fn flatten_component(
         }
         let seconds = s.solve(component)?;
         history.push(s.record(component, eps, n_new, add.len() - n_new, seconds));
+        if let Some(last) = history.last() {
+            progress(last);
+        }
         if !truncated {
             eps += cfg.increment;
             steps += 1;
@@ -272,6 +279,9 @@ pub(crate) fn flatten_component(
             }
             let seconds = s.solve(component)?;
             history.push(s.record(component, eps, 0, batch, seconds));
+            if let Some(last) = history.last() {
+                progress(last);
+            }
         }
     }
     let max_flat_residual = (0..n)

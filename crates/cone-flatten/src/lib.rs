@@ -148,6 +148,17 @@ pub fn flatten(
     positions: &VertexData<[f64; 3]>,
     cfg: &FlattenConfig,
 ) -> Result<Flattening, FlattenError> {
+    flatten_with_progress(mesh, positions, cfg, &mut |_| {})
+}
+
+/// [`flatten`], calling `progress` after every solve (the library never prints;
+/// binaries use this for a progress display).
+pub fn flatten_with_progress(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    cfg: &FlattenConfig,
+    progress: &mut dyn FnMut(&StepRecord),
+) -> Result<Flattening, FlattenError> {
     let geom = discrete_geometry::Geometry::new(mesh, positions)?;
     let weights = geom.cotan_weights()?;
     let problems = problem::local_problems(mesh, weights, geom.vertex_areas_barycentric(), geom.vertex_curvatures())
@@ -158,7 +169,7 @@ pub fn flatten(
     let mut components = Vec::new();
     let mut history = Vec::new();
     for (c, p) in problems.iter().enumerate() {
-        let out = flatten::flatten_component(p, cfg, c as u32, &mut history)?;
+        let out = flatten::flatten_component(p, cfg, c as u32, &mut history, progress)?;
         for (i, &v) in p.global.iter().enumerate() {
             phi[v] = out.phi[i];
             curvature[v] = out.kappa[i];

@@ -5,7 +5,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use clap::Parser;
-use cone_flatten::{flatten, FlattenConfig, FlattenError, SolverChoice};
+use cone_flatten::{flatten_with_progress, FlattenConfig, FlattenError, SolverChoice, StepRecord};
 use incflat_artifact::{candidates::v1 as dto, geometry::Geometry, mesh::Mesh};
 use incflat_stage::{note, StageError};
 
@@ -96,7 +96,10 @@ fn main() -> ExitCode {
         let loaded = mesh_io::from_artifact(&mesh_art.payload)
             .map_err(|e| StageError::input(e).context(format!("loading `{}`", args.mesh.display())))?;
         let t = Instant::now();
-        let out = flatten(&loaded.mesh, &loaded.positions, &cfg).map_err(|e| match e {
+        let mut bar = Progress::new();
+        let result = flatten_with_progress(&loaded.mesh, &loaded.positions, &cfg, &mut |s| bar.step(s));
+        bar.finish();
+        let out = result.map_err(|e| match e {
             FlattenError::Geometry(_) | FlattenError::Problem(_) => StageError::input(e),
             _ => StageError::numerical(e),
         })?;
@@ -140,4 +143,45 @@ fn summary(p: &dto::Candidates, seconds: f64) -> String {
         );
     }
     s
+}
+
+/// A spinner on stderr for runs longer than a second, only when stderr is a
+/// terminal (silent in pipelines, make logs and CI).
+struct Progress {
+    start: Instant,
+    bar: Option<indicatif::ProgressBar>,
+    enabled: bool,
+}
+
+impl Progress {
+    fn new() -> Self {
+        use std::io::IsTerminal;
+        Self {
+            start: Instant::now(),
+            bar: None,
+            enabled: std::io::stderr().is_terminal(),
+        }
+    }
+    fn step(&mut self, s: &StepRecord) {
+        if !self.enabled {
+            return;
+        }
+        if self.bar.is_none() && self.start.elapsed().as_secs_f64() > 1.0 {
+            let bar = indicatif::ProgressBar::new_spinner();
+            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            self.bar = Some(bar);
+        }
+        if let Some(bar) = &self.bar {
+            bar.set_message(format!(
+                "flattening component {}: eps {:.4}, {} flattened, {} unflattened",
+                s.component, s.eps, s.n_flattened, s.n_unflattened
+            ));
+            bar.tick();
+        }
+    }
+    fn finish(&mut self) {
+        if let Some(bar) = self.bar.take() {
+            bar.finish_and_clear();
+        }
+    }
 }
