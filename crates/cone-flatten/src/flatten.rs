@@ -46,6 +46,7 @@ struct State<'p> {
     phi: Vec<f64>,
     kappa: Vec<f64>,
     n_solves: u64,
+    last: crate::solver::SolveStats,
 }
 
 impl State<'_> {
@@ -80,6 +81,7 @@ impl State<'_> {
             .solve(&self.constrained, &self.rhs)
             .map_err(|source| FlattenError::Solve { component, source })?;
         self.phi = sol.phi;
+        self.last = sol.stats;
         let lphi = self.p.apply_laplacian(&self.phi);
         self.kappa = self.p.curvature.iter().zip(&lphi).map(|(k, l)| k + l).collect();
         self.n_solves += 1;
@@ -95,6 +97,12 @@ impl State<'_> {
             n_unflattened: (0..self.p.n()).filter(|&i| self.unflattened(i)).count() as u64,
             energy: self.energy(),
             seconds,
+            refactored: self.last.refactored.map(|r| format!("{r:?}")),
+            bordered: self.last.bordered,
+            refinement_steps: self.last.refinement_steps,
+            t_factor: self.last.t_factor,
+            t_update: self.last.t_update,
+            t_solve: self.last.t_solve,
         }
     }
 }
@@ -132,6 +140,7 @@ pub(crate) fn flatten_component(
         phi: vec![0.0; n],
         kappa: p.curvature.clone(),
         n_solves: 0,
+        last: Default::default(),
     };
     // A closed component keeps at least one free vertex: the constraint rows
     // would otherwise be dependent (the curvatures sum to 2 pi chi).

@@ -101,6 +101,18 @@ pub struct StepRecord {
     pub energy: f64,
     /// Wall-clock time of the solve (not stored in artifacts).
     pub seconds: f64,
+    /// Why the solve refactorized, if it did (`Initial`, `CostModel`, ...).
+    pub refactored: Option<String>,
+    /// Constraints handled by the bordered update after the solve.
+    pub bordered: usize,
+    /// Iterative refinement steps.
+    pub refinement_steps: usize,
+    /// Seconds in factorization, border updates and solves.
+    pub t_factor: f64,
+    /// Seconds in sparse forward solves and dense border updates.
+    pub t_update: f64,
+    /// Seconds in solves and refinement.
+    pub t_solve: f64,
 }
 
 /// Per-component outcome.

@@ -119,6 +119,12 @@ fn main() -> ExitCode {
                 "seconds": seconds,
                 "solves": out.history.len(),
                 "step_seconds": out.history.iter().map(|s| s.seconds).collect::<Vec<_>>(),
+                "steps": out.history.iter().map(|s| serde_json::json!({
+                    "component": s.component, "eps": s.eps, "new": s.n_new, "forced": s.n_forced,
+                    "flattened": s.n_flattened, "seconds": s.seconds, "refactored": s.refactored,
+                    "bordered": s.bordered, "refinement_steps": s.refinement_steps,
+                    "t_factor": s.t_factor, "t_update": s.t_update, "t_solve": s.t_solve,
+                })).collect::<Vec<_>>(),
                 "config": cfg,
             });
             let text = serde_json::to_string_pretty(&stats).map_err(StageError::other)?;

@@ -151,6 +151,11 @@ pub struct SolverOptions {
     /// Iterative refinement continues until the relative constraint and
     /// stationarity residuals are below this value (or stagnate).
     pub target: f64,
+    /// Refinement also continues until the relative stationarity residual
+    /// (optimality of `phi`, not its constraints) is below this value. Looser
+    /// than [`SolverOptions::target`]: it does not affect the constraints, and
+    /// each refinement step costs a full solve.
+    pub stationarity_target: f64,
     /// Maximal number of iterative refinement steps per solve.
     pub max_refinement: usize,
 }
@@ -163,6 +168,7 @@ impl Default for SolverOptions {
             refactor_ratio: 1.0,
             tolerance: 1e-10,
             target: 1e-13,
+            stationarity_target: 1e-12,
             max_refinement: 6,
         }
     }
@@ -503,7 +509,7 @@ fn refine_loop(
     }
     loop {
         let ok = cres.is_finite() && stat.is_finite();
-        if ok && cres <= opts.target * scale && stat <= opts.target {
+        if ok && cres <= opts.target * scale && stat <= opts.stationarity_target {
             break;
         }
         if steps >= opts.max_refinement {
