@@ -1,0 +1,114 @@
+//! Flattening over the shared corpus: the required outcome of the safeguarded
+//! loop on every clean closed mesh of 10K faces or more (and the boundary
+//! meshes camelhead, face, lion, beetle): every candidate's |curvature| below
+//! 3 pi / 4 at a final threshold below pi, flattened vertices flat, Gauss-Bonnet
+//! conserved, candidates isolated; fandisk and elephant between the paper's cone
+//! count and twice it.
+//!
+//! Skipped when `../shared/meshes` is missing. Meshes over 150K faces
+//! (igea_268k) run only with `INCFLAT_SLOW_TESTS=1`.
+
+#![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures, notes go to stderr
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+
+use cone_flatten::{flatten, FlattenConfig, FLAT_TOLERANCE};
+use incflat_mesh::VertexData;
+use mesh_io::{clean, input::read_path, CleanOptions};
+use serde_json::Value;
+
+fn shared() -> Option<PathBuf> {
+    let p = std::env::var_os("INCFLAT_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| {
+            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join("..")
+                .join("shared")
+        });
+    p.join("meshes").join("index.json").is_file().then_some(p)
+}
+
+#[test]
+fn flattening_meets_the_required_outcome_on_the_corpus() {
+    let Some(root) = shared() else {
+        eprintln!("note: ../shared/meshes not found; flattening corpus test skipped");
+        return;
+    };
+    let slow = std::env::var_os("INCFLAT_SLOW_TESTS").is_some_and(|v| v == "1");
+    let index: Value = serde_json::from_slice(&std::fs::read(root.join("meshes/index.json")).unwrap()).unwrap();
+    let mut ran = Vec::new();
+    for m in index["meshes"].as_array().unwrap() {
+        let name = m["name"].as_str().unwrap();
+        let faces = m["F"].as_u64().unwrap();
+        let closed_clean = m["boundary_loops"].as_u64() == Some(0)
+            && m["edge_manifold"].as_bool() == Some(true)
+            && m["vertex_manifold"].as_bool() == Some(true)
+            && m["folder"].as_str() != Some("dirty");
+        let with_boundary = ["camelhead", "face", "lion", "beetle"].contains(&name);
+        if !(with_boundary || (closed_clean && faces >= 10_000)) {
+            continue;
+        }
+        if faces > 150_000 && !slow {
+            eprintln!("note: {name} ({faces} faces) skipped; set INCFLAT_SLOW_TESTS=1");
+            continue;
+        }
+        let read = read_path(&root.join("meshes").join(m["file"].as_str().unwrap())).unwrap();
+        let c = clean(&read.raw, &CleanOptions::default()).unwrap();
+        let f = flatten(
+            &c.mesh,
+            &VertexData::from_vec(c.positions.clone()),
+            &FlattenConfig::default(),
+        )
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let topo = c.mesh.component_topology();
+        let mut total = vec![0.0; topo.len()];
+        let is_cand: Vec<bool> = {
+            let mut v = vec![false; c.positions.len()];
+            for &(w, _) in &f.candidates {
+                v[w.index()] = true;
+            }
+            v
+        };
+        for v in c.mesh.vertices() {
+            let k = f.curvature[v];
+            if c.mesh.is_boundary_vertex(v) || is_cand[v.index()] {
+                total[c.mesh.vertex_component(v).0 as usize] += k;
+            } else {
+                assert!(k.abs() < FLAT_TOLERANCE, "{name}: flattened {v} keeps {k:e}");
+            }
+            if is_cand[v.index()] {
+                for h in c.mesh.outgoing(v) {
+                    assert!(!is_cand[c.mesh.tip(h).index()], "{name}: adjacent candidates at {v}");
+                }
+            }
+        }
+        for (i, t) in topo.iter().enumerate() {
+            let want = 2.0 * PI * t.euler_characteristic as f64;
+            assert!(
+                (total[i] - want).abs() < 1e-8,
+                "{name}: Gauss-Bonnet {} vs {want}",
+                total[i]
+            );
+        }
+        let max = f.candidates.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
+        assert!(max < 0.75 * PI, "{name}: a candidate has |curvature| {max}");
+        for comp in &f.components {
+            assert!(comp.final_eps < PI, "{name}: final threshold {}", comp.final_eps);
+        }
+        let n = f.candidates.len();
+        match name {
+            "fandisk" => assert!((28..=56).contains(&n), "fandisk: {n} candidates (paper: 28)"),
+            "elephant" => assert!((118..=236).contains(&n), "elephant: {n} candidates (paper: 118)"),
+            _ => {}
+        }
+        eprintln!("{name}: {n} candidates, max |curvature| {max:.4}");
+        ran.push(name.to_string());
+    }
+    assert!(
+        ran.iter().any(|n| n == "fandisk") && ran.iter().any(|n| n == "elephant"),
+        "{ran:?}"
+    );
+    assert!(ran.len() >= 14, "only {} meshes ran: {ran:?}", ran.len());
+}
