@@ -62,3 +62,10 @@ inspect: $(BIN)/incflat-inspect
 
 clean-out:
 	rm -rf $(OUT)
+
+# Benchmarks (tools/bench/bench.py): timing, candidates and scaling on the shared
+# meshes, run sequentially; writes BENCHMARKS.md. Takes a while (~15 min).
+BENCH_ARGS ?=
+.PHONY: bench
+bench: build
+	python3 tools/bench/bench.py --bin $(BIN) --out BENCHMARKS.md $(BENCH_ARGS)

@@ -30,17 +30,32 @@
 //! unflattened vertices build an opposite-sign curvature *dipole* that costs
 //! almost nothing in `sum A phi^2`, both stay above `eps`, the stopping rule can
 //! never fire, and the threshold climbs until all curvature sits on one vertex.
-//! The safeguards keep the method's idea and stop the degeneration:
-//! 1. **dipole rule** (default on): when two adjacent unflattened interior
-//!    vertices have curvatures of opposite sign, the weaker one is flattened; its
-//!    curvature mostly cancels against its partner's instead of growing;
-//! 2. **cluster resolution** (default at `eps >= pi/2`): a cluster of adjacent
-//!    unflattened vertices that the threshold no longer shrinks keeps a maximal
-//!    independent set (largest |curvature| first) and flattens the rest;
-//! 3. **step splitting** (off by default): a step may flatten at most a fraction
-//!    of the unflattened vertices, smallest |curvature| first (symmetric ties).
+//! It also collapses when symmetric ties flatten many vertices at once. The
+//! safeguards keep the method's idea (curvature concentrating as the flat region
+//! grows, smallest curvature first) and stop the degeneration; all are on by
+//! default and `FlattenConfig::literal()` (`--literal`) switches them off:
+//! 1. **dipole rule**: when two adjacent unflattened interior vertices have
+//!    curvatures of opposite sign, the weaker one is flattened, so the pair
+//!    cancels instead of growing (ties: both);
+//! 2. **saturation** (at `|kappa| >= pi/2`): a free candidate that reaches
+//!    `pi/2` is *frozen*, i.e. constrained to `kappa_i = +-pi/2` from then on
+//!    (a constraint `(L phi)_i = +-pi/2 - K_i` of the same form as the paper's
+//!    eq. 8), and its free neighbours are flattened; next to a frozen vertex a
+//!    saturating vertex is flattened instead. This bounds every candidate's
+//!    curvature by `pi/2`, so rounding gives `k = +-1`, where the literal loop
+//!    lets curvature pile up to `k = -16` (elephant);
+//! 3. **mass splitting**: one solve flattens vertices carrying at most 10% of
+//!    the free candidates' total |curvature| (smallest first, at least one), so a
+//!    tie cannot dump most of the remaining curvature on a few vertices at once;
+//! 4. **weak candidates**: the loop does not stop while a free candidate is
+//!    weaker than `pi/4` (it would round to `k = 0`): the threshold keeps rising.
 //!
-//! `FlattenConfig::literal()` switches them off: that is the paper's loop.
+//! An optional cluster rule (`cluster_threshold`, off by default) resolves
+//! clusters of adjacent candidates by a maximal independent set.
+//! Measured on the shared meshes (see BENCHMARKS.md): every candidate ends at
+//! `|kappa| <= pi/2` with final thresholds 0.64 to 0.97; fandisk gets 31
+//! candidates (paper: 28 cones), elephant 135 (paper: 118), where the literal
+//! loop ends with 1 (elephant) after the threshold climbs past 500 rad.
 //!
 //! Each connected component is flattened on its own, in local numbering.
 
