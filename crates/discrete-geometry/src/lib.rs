@@ -15,6 +15,7 @@
 //!   (shortest-path primal tree, maximum-weight dual cotree, leftover edges).
 //! - [`generators`]: dual face loops generating the first homology (one per
 //!   leftover edge, one per boundary loop but one).
+//! - [`holonomy`]: the discrete holonomy angle of a closed chain of faces (paper eq. 2).
 //! - [`cut`]: the cut graph (seams) that opens every component into a disk, and
 //!   the topology of the resulting cut mesh (wedges).
 //!
@@ -24,6 +25,7 @@ pub mod artifact;
 pub mod cut;
 pub mod generators;
 pub mod geometry;
+pub mod holonomy;
 pub mod laplacian;
 pub mod tree_cotree;
 
@@ -34,5 +36,6 @@ pub use geometry::{
     face_areas_from_lengths, gauss_bonnet_residuals, scale_lengths, total_curvature_per_component,
     vertex_areas_mixed_voronoi_from_lengths, vertex_curvatures_from_angles, Geometry, GeometryError,
 };
+pub use holonomy::chain_holonomy;
 pub use laplacian::{apply_laplacian, cotan_laplacian, mass_matrix};
 pub use tree_cotree::{tree_cotree, EdgeClass, TreeCotree, TreeCotreeError};
