@@ -3,6 +3,7 @@
 #
 #   make run                      # the default mesh through every stage -> out/<name>/
 #   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
+#   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
 #   make test                     # the whole test suite (what CI runs)
 #   make lint                     # rustfmt check and clippy -D warnings
 #   make fixtures                 # regenerate fixtures/meshes from incflat-testkit
@@ -18,15 +19,18 @@ BIN     := target/$(PROFILE)
 MESH    ?= fixtures/meshes/double_torus.obj
 NAME    := $(basename $(notdir $(MESH)))
 OUT     ?= out
-DIR     := $(OUT)/$(NAME)
+# CONES=path swaps external cones in for the rounding stage; such runs get their
+# own folder, so artifacts of different cone sources never mix.
+CONES   ?=
+DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)
 # WELD=1 merges exactly duplicated vertex positions at import.
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten incflat-inspect
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round incflat-inspect
 
 .PHONY: run build test lint fixtures inspect clean-out
-run: $(DIR)/candidates.art
+run: $(DIR)/cones.art
 	@echo "incflat: artifacts of $(MESH) are in $(DIR)/"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
@@ -46,6 +50,16 @@ $(DIR)/geometry.art: $(DIR)/mesh.art $(BIN)/discrete-geometry
 $(DIR)/candidates.art: $(DIR)/mesh.art $(DIR)/geometry.art config/cone-flatten.toml $(BIN)/cone-flatten
 	$(BIN)/cone-flatten --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --config config/cone-flatten.toml \
 		--stats $(DIR)/candidates.stats.json --output $@
+
+ifeq ($(strip $(CONES)),)
+$(DIR)/cones.art: $(DIR)/mesh.art $(DIR)/geometry.art $(DIR)/candidates.art config/cone-round.toml $(BIN)/cone-round
+	$(BIN)/cone-round round --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art \
+		--candidates $(DIR)/candidates.art --config config/cone-round.toml --output $@
+else
+$(DIR)/cones.art: $(CONES) $(DIR)/mesh.art $(DIR)/geometry.art config/cone-round.toml $(BIN)/cone-round
+	$(BIN)/cone-round import --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art \
+		--cones $(CONES) --config config/cone-round.toml --output $@
+endif
 
 test:
 	$(CARGO) test --workspace --release --locked

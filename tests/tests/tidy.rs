@@ -41,6 +41,12 @@ const ALLOWED: &[(&str, &str)] = &[
     ("cone-flatten", "incflat-stage"),
     ("cone-flatten", "mesh-io"),
     ("cone-flatten", "discrete-geometry"),
+    ("cone-round", "incflat-mesh"),
+    ("cone-round", "incflat-artifact"),
+    ("cone-round", "incflat-stage"),
+    ("cone-round", "mesh-io"),
+    ("cone-round", "discrete-geometry"),
+    ("cone-round", "cone-flatten"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];

@@ -353,7 +353,7 @@ class Bench:
         sel = lambda names: [n for n in names if only is None or n in only]  # noqa: E731
         self.timing = sel(TIMING_MESHES)
         self.quality = sel(CLOSED_MESHES + BOUNDARY_MESHES)
-        self.scaling = sel(SCALING_MESHES)
+        self.scaling = sorted(sel(SCALING_MESHES), key=lambda n: (self.meta(n).get("F") or 0, n))
         allm = sorted(set(self.timing + self.quality + self.scaling),
                       key=lambda n: (self.meta(n).get("F") or 0, n))
         self.naive_meshes = [n for n in allm if n in set(self.timing + self.scaling)
@@ -438,11 +438,13 @@ class Bench:
         L = ["## (a) Flattening time: incremental vs naive solver", ""]
         L.append(f"Naive solver only on meshes up to {NAIVE_MAX_FACES // 1000}K faces; a naive run over "
                  f"{NAIVE_SLOW_S:.0f} s is run once. Paper T_flat: Table 1 (Matlab, 2014 hardware); "
-                 "bunny_closed (69,666 F) stands in for the paper's 111,364-face Bunny.")
+                 "bunny_closed (69,666 F) stands in for the paper's 111,364-face Bunny. Both solvers must give the same "
+                 "candidates and steps; a difference is flagged in the naive column. Target: incremental "
+                 f"≥ {SPEEDUP_TARGET:g}× faster than naive on every mesh of ≥ {SPEEDUP_MIN_FACES} faces.")
         L.append("")
         L.append("| mesh | F | incremental flatten s | wall s | naive flatten s | naive runs | naive / incr. | "
-                 "solve median ms (incr. / naive) | paper T_flat s | target s | meets |")
-        L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")
+                 "solve median ms (incr. / naive) | paper T_flat s | target s | meets | notes |")
+        L.append("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|")
         rows = [n for n in self.timing]
         rows += [n for n in self.naive_meshes if n not in rows]
         rows.sort(key=lambda n: (self.meta(n).get("F") or 0, n))
@@ -450,7 +452,7 @@ class Bench:
             F = self.meta(n).get("F")
             inc, nai = self.r(n, "incremental"), self.r(n, "naive")
             if inc is None or not inc.get("ok"):
-                L.append(f"| {n} | {F} | FAILED: {inc.get('error') if inc else 'not run'} | | | | | | | | ✗ |")
+                L.append(f"| {n} | {F} | FAILED: {inc.get('error') if inc else 'not run'} | | | | | | | | ✗ | |")
                 continue
             ti = inc.get("seconds")
             tn = nruns = ratio = None
@@ -476,10 +478,11 @@ class Bench:
             if ratio is not None and F and F >= SPEEDUP_MIN_FACES:
                 checks.append(ratio >= SPEEDUP_TARGET)
             meets = "–" if not checks else ("✓" if all(checks) else "✗")
+            notes = "; ".join(x for x in (inc.get("note"), (nai or {}).get("note")) if x)
             tgt_txt = (f"≤ {tgt:g}" if tgt else "–") + (f", ≥{SPEEDUP_TARGET:g}×" if F and F >= SPEEDUP_MIN_FACES and n in self.naive_meshes else "")
             L.append(f"| {n} | {F} | {fmt_t(ti)} | {fmt_t(inc.get('wall'))} | {nai_txt} | "
                      f"{nruns if nruns is not None else '–'} | {fmt(ratio, 1) + '×' if ratio else '–'} | {sm} | "
-                     f"{ptxt} | {tgt_txt} | {meets} |")
+                     f"{ptxt} | {tgt_txt} | {meets} | {cell(notes)} |")
         L.append("")
         return L
 
@@ -610,6 +613,11 @@ class Bench:
             q = self.quality_ok(n, d)
             if q:
                 miss.append(f"{n}: {', '.join(q)} (candidates {d['cand']}, max |κ| {d['max_k']:.3f}, eps {d['eps']:.3f})")
+        for n in sorted(self.results, key=lambda n: (self.meta(n).get("F") or 0, n)):
+            for mode in ("incremental", "naive"):
+                r = self.results[n].get(mode)
+                if r is not None and not r.get("ok") and not (mode == "incremental" and n in self.quality):
+                    miss.append(f"{n}: {mode} run failed ({r.get('error')})")
         L.extend(f"- {x}" for x in miss) if miss else L.append("- none")
         L.append("")
         return L

@@ -62,7 +62,7 @@
 pub mod artifact;
 mod config;
 mod flatten;
-mod problem;
+pub mod problem;
 pub mod solver;
 
 pub use config::{FlattenConfig, SolverChoice};

@@ -6,35 +6,35 @@ use faer::sparse::{SparseColMat, Triplet};
 use incflat_mesh::{EdgeData, Idx, ManifoldMesh, VertexData, VertexId};
 
 /// A component's data in local numbering (`0..n`, in increasing global id).
-pub(crate) struct LocalProblem {
+pub struct LocalProblem {
     /// Global vertex of each local vertex.
-    pub(crate) global: Vec<VertexId>,
+    pub global: Vec<VertexId>,
     /// Cotangent Laplacian (positive semidefinite), both triangles stored.
-    pub(crate) laplacian: SparseColMat<usize, f64>,
+    pub laplacian: SparseColMat<usize, f64>,
     /// Vertex areas (the diagonal of D).
-    pub(crate) areas: Vec<f64>,
+    pub areas: Vec<f64>,
     /// Input curvature: angle defect (interior) or geodesic curvature (boundary).
-    pub(crate) curvature: Vec<f64>,
+    pub curvature: Vec<f64>,
     /// Interior vertices: the only ones ever constrained.
-    pub(crate) interior: Vec<bool>,
+    pub interior: Vec<bool>,
     /// Neighbours of each local vertex (CSR), sorted.
-    pub(crate) adj_ptr: Vec<usize>,
-    pub(crate) adj: Vec<usize>,
+    adj_ptr: Vec<usize>,
+    adj: Vec<usize>,
 }
 
 impl LocalProblem {
     /// Number of vertices.
-    pub(crate) fn n(&self) -> usize {
+    pub fn n(&self) -> usize {
         self.global.len()
     }
 
     /// Neighbours of local vertex `i`.
-    pub(crate) fn neighbors(&self, i: usize) -> &[usize] {
+    pub fn neighbors(&self, i: usize) -> &[usize] {
         &self.adj[self.adj_ptr[i]..self.adj_ptr[i + 1]]
     }
 
     /// `(L x)_i` for all `i`.
-    pub(crate) fn apply_laplacian(&self, x: &[f64]) -> Vec<f64> {
+    pub fn apply_laplacian(&self, x: &[f64]) -> Vec<f64> {
         let l = self.laplacian.as_ref();
         let mut y = vec![0.0; x.len()];
         for (j, &xj) in x.iter().enumerate() {
@@ -50,13 +50,19 @@ impl LocalProblem {
 
 /// Errors building a local problem.
 #[derive(Debug, thiserror::Error)]
-pub(crate) enum ProblemError {
+pub enum ProblemError {
+    /// faer rejected the triplets (a bug: please report it).
     #[error("cannot assemble the Laplacian of component {component}: {message}")]
-    Assembly { component: u32, message: String },
+    Assembly {
+        /// Component.
+        component: u32,
+        /// faer's message.
+        message: String,
+    },
 }
 
 /// Builds the local problem of every component.
-pub(crate) fn local_problems(
+pub fn local_problems(
     mesh: &ManifoldMesh,
     weights: &EdgeData<f64>,
     areas: &VertexData<f64>,

@@ -29,6 +29,8 @@ impl Kind {
     pub const GEOM: Kind = Kind(*b"GEOM");
     /// The cone candidates written by `cone-flatten`.
     pub const CAND: Kind = Kind(*b"CAND");
+    /// The rounded cones written by `cone-round`.
+    pub const CONE: Kind = Kind(*b"CONE");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

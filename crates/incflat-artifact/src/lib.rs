@@ -22,6 +22,7 @@
 
 pub mod candidates;
 pub mod codec;
+pub mod cones;
 mod envelope;
 pub mod geometry;
 pub mod mesh;

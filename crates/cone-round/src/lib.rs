@@ -1,0 +1,13 @@
+//! `cone-round`: greedy rounding of cone candidates to multiples of pi/2
+//! (paper section 5, eq. 8), rounding of the generator loops' holonomy angles
+//! (eq. 2), and the import of cones made by other methods, all producing the
+//! same CONE artifact so that later stages cannot tell them apart.
+
+pub mod artifact;
+pub mod import;
+pub mod round;
+
+pub use round::{
+    metric_for_cones, round_candidates, round_loops, ComponentCones, HolonomyMetric, LoopRounding, RoundConfig,
+    RoundError, RoundStep, RoundedCones,
+};

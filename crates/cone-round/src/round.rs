@@ -1,0 +1,484 @@
+//! Greedy rounding of cone curvatures (paper section 5, algorithm "Rounding",
+//! eq. 8) and rounding of loop holonomies.
+//!
+//! # Cones
+//! Start from the flattening's metric: the flattened vertices `Omega` keep
+//! `(L phi)_i = -K_i`, the candidates are free with curvature
+//! `kappa = K + L phi`. Repeatedly take the candidate whose curvature is closest
+//! to a multiple of `pi/2` (ties: smaller vertex id), fix it to that multiple
+//! `k pi / 2` with the constraint `(L phi)_i = k pi / 2 - K_i` (eq. 8; `k = 0`
+//! makes it flat), re-solve `min sum A phi^2` and update the other candidates'
+//! curvatures. Every step adds one constraint, which the incremental solver
+//! absorbs as a bordered (Schur complement) update of its factorization.
+//!
+//! On a closed component the last candidate needs no solve: Gauss-Bonnet
+//! (`sum (L phi)_i = 0`) makes its curvature `(4 chi - sum k) pi / 2` exactly, so
+//! the indices sum to `4 chi`. On a component with boundary the boundary
+//! vertices stay free and absorb the rest.
+//!
+//! # Loops
+//! With the cones fixed, the holonomy angle (eq. 2, [`discrete_geometry::chain_holonomy`])
+//! of every GEOM generator loop is evaluated in the metric with edge lengths
+//! `l_ij exp((phi_i + phi_j) / 2)` and rounded to the nearest multiple of `pi/2`.
+
+use std::f64::consts::FRAC_PI_2;
+
+use cone_flatten::problem::{local_problems, LocalProblem};
+use cone_flatten::solver::{ConstrainedSolver, SolveError, SolverKind, SolverOptions};
+use cone_flatten::SolverChoice;
+use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
+use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
+
+/// Options of the rounding stage.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RoundConfig {
+    /// The constrained solver.
+    pub solver: SolverChoice,
+}
+
+impl Default for RoundConfig {
+    fn default() -> Self {
+        Self {
+            solver: SolverChoice::Incremental,
+        }
+    }
+}
+
+/// Why rounding failed.
+#[derive(Debug, thiserror::Error)]
+pub enum RoundError {
+    /// Degenerate input geometry.
+    #[error("{0}")]
+    Geometry(#[from] discrete_geometry::GeometryError),
+    /// A constrained solve failed.
+    #[error("component {component}: {source}")]
+    Solve { component: u32, source: SolveError },
+    /// A candidate is not an interior vertex or repeats.
+    #[error("vertex {vertex} cannot be a cone: {why}")]
+    BadCandidate { vertex: VertexId, why: &'static str },
+    /// The phi vector does not match the mesh.
+    #[error("phi has {got} values, the mesh has {expected} vertices")]
+    PhiLength { got: usize, expected: usize },
+    /// A cone index of 4 or more (cone angle <= 0).
+    #[error("vertex {vertex} rounds to k = {k}: the cone angle 2 pi - k pi/2 would not be positive")]
+    ConeTooLarge { vertex: VertexId, k: i32 },
+    /// The scaled metric violates the triangle inequality, so loop holonomies are undefined.
+    #[error("loop holonomy: the conformal metric is not a valid metric: {0}")]
+    Metric(discrete_geometry::GeometryError),
+    /// A generator loop is not a closed chain.
+    #[error("generator {index}: {source}")]
+    Chain {
+        index: usize,
+        source: discrete_geometry::ChainError,
+    },
+    /// Gauss-Bonnet does not hold for the given cones on a closed component.
+    #[error("component {component} is closed with chi = {chi}: the cone indices sum to {sum_k}, but must sum to 4 chi = {}", 4 * chi)]
+    GaussBonnet { component: u32, chi: i64, sum_k: i64 },
+    /// Internal invariant broken (a bug).
+    #[error("internal error: {0}")]
+    Internal(String),
+}
+
+/// One rounding step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RoundStep {
+    /// Vertex.
+    pub vertex: VertexId,
+    /// Its curvature before rounding.
+    pub curvature: f64,
+    /// The index chosen.
+    pub k: i32,
+    /// `sum A phi^2` after the step.
+    pub energy: f64,
+}
+
+/// Per-component outcome.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComponentCones {
+    /// Cones.
+    pub n_cones: usize,
+    /// Sum of indices.
+    pub sum_k: i64,
+    /// `4 chi`.
+    pub four_chi: i64,
+    /// Boundary loops.
+    pub n_boundary_loops: usize,
+    /// Final `sum A phi^2`.
+    pub energy: f64,
+}
+
+/// Rounded cones and the conformal metric they define.
+#[derive(Clone, Debug)]
+pub struct RoundedCones {
+    /// Cones `(vertex, k)` with `k != 0`, by vertex id.
+    pub cones: Vec<(VertexId, i32)>,
+    /// Log scale factor of the metric with exactly these cones.
+    pub phi: VertexData<f64>,
+    /// The rounding order (empty for imported cones).
+    pub order: Vec<RoundStep>,
+    /// Per component.
+    pub components: Vec<ComponentCones>,
+}
+
+fn solver_for(p: &LocalProblem, choice: SolverChoice, component: u32) -> Result<ConstrainedSolver, RoundError> {
+    let kind = match choice {
+        SolverChoice::Incremental => SolverKind::Incremental,
+        SolverChoice::Naive => SolverKind::Naive,
+    };
+    ConstrainedSolver::new(
+        &p.laplacian,
+        &p.areas,
+        &p.interior,
+        SolverOptions {
+            kind,
+            ..Default::default()
+        },
+    )
+    .map_err(|source| RoundError::Solve { component, source })
+}
+
+fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
+    phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
+}
+
+fn nearest_index(kappa: f64) -> (i32, f64) {
+    let k = (kappa / FRAC_PI_2).round();
+    (k as i32, (kappa - k * FRAC_PI_2).abs())
+}
+
+/// The priority of a candidate: its distance to the nearest multiple of pi/2,
+/// quantized to 1e-9 rad so that round-off (for example between solvers) cannot
+/// reorder candidates that are equally close, such as the saturated candidates
+/// at exactly +-pi/2; ties go to the smaller vertex id.
+fn queue_key(kappa: f64) -> u64 {
+    (nearest_index(kappa).1 * 1e9).floor() as u64
+}
+
+fn problems(mesh: &ManifoldMesh, geom: &Geometry<'_>) -> Result<Vec<LocalProblem>, RoundError> {
+    let w = geom.cotan_weights()?;
+    local_problems(mesh, w, geom.vertex_areas_barycentric(), geom.vertex_curvatures())
+        .map_err(|e| RoundError::Internal(e.to_string()))
+}
+
+/// Greedy rounding of flattening candidates, starting from the flattening's
+/// metric `phi0` (the CAND artifact's `phi`).
+pub fn round_candidates(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    candidates: &[VertexId],
+    phi0: &VertexData<f64>,
+    cfg: &RoundConfig,
+) -> Result<RoundedCones, RoundError> {
+    if phi0.len() != mesh.n_vertices() {
+        return Err(RoundError::PhiLength {
+            got: phi0.len(),
+            expected: mesh.n_vertices(),
+        });
+    }
+    let geom = Geometry::new(mesh, positions)?;
+    let problems = problems(mesh, &geom)?;
+    let topo = mesh.component_topology();
+    let mut is_cand = vec![false; mesh.n_vertices()];
+    for &v in candidates {
+        if v.index() >= mesh.n_vertices() || mesh.is_boundary_vertex(v) {
+            return Err(RoundError::BadCandidate {
+                vertex: v,
+                why: "not an interior vertex of the mesh",
+            });
+        }
+        if std::mem::replace(&mut is_cand[v.index()], true) {
+            return Err(RoundError::BadCandidate {
+                vertex: v,
+                why: "listed twice",
+            });
+        }
+    }
+    let mut phi = phi0.clone();
+    let mut order = Vec::new();
+    let mut cones = Vec::new();
+    let mut components = Vec::new();
+    for (c, p) in problems.iter().enumerate() {
+        let comp = c as u32;
+        let n = p.n();
+        let closed = p.interior.iter().all(|&b| b);
+        let four_chi = 4 * topo[c].euler_characteristic;
+        let mut constrained: Vec<bool> = (0..n).map(|i| p.interior[i] && !is_cand[p.global[i].index()]).collect();
+        let mut rhs: Vec<f64> = p.curvature.iter().map(|k| -k).collect();
+        let mut lphi: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
+        let mut kappa: Vec<f64> = {
+            let l = p.apply_laplacian(&lphi);
+            p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect()
+        };
+        let mut remaining: Vec<usize> = (0..n).filter(|&i| is_cand[p.global[i].index()]).collect();
+        let mut solver: Option<ConstrainedSolver> = None;
+        let mut sum_k = 0i64;
+        let mut n_cones = 0usize;
+        while !remaining.is_empty() {
+            let (pos, &i) = remaining
+                .iter()
+                .enumerate()
+                .min_by_key(|(_, &i)| (queue_key(kappa[i]), i))
+                .ok_or_else(|| RoundError::Internal("empty candidate queue".into()))?;
+            let (k, dist) = nearest_index(kappa[i]);
+            let before = kappa[i];
+            let v = p.global[i];
+            if k.abs() >= 4 {
+                return Err(RoundError::ConeTooLarge { vertex: v, k });
+            }
+            remaining.swap_remove(pos);
+            if closed && remaining.is_empty() {
+                // The last candidate of a closed component: Gauss-Bonnet fixes it.
+                if dist > 1e-6 {
+                    return Err(RoundError::Internal(format!(
+                        "last candidate {v} has curvature {} off a multiple of pi/2",
+                        kappa[i]
+                    )));
+                }
+            } else {
+                constrained[i] = true;
+                rhs[i] = f64::from(k) * FRAC_PI_2 - p.curvature[i];
+                let s = match &mut solver {
+                    Some(s) => s,
+                    None => solver.insert(solver_for(p, cfg.solver, comp)?),
+                };
+                let sol = s.solve(&constrained, &rhs).map_err(|source| RoundError::Solve {
+                    component: comp,
+                    source,
+                })?;
+                lphi = sol.phi;
+                let l = p.apply_laplacian(&lphi);
+                kappa = p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect();
+            }
+            order.push(RoundStep {
+                vertex: v,
+                curvature: before,
+                k,
+                energy: energy(p, &lphi),
+            });
+            if k != 0 {
+                cones.push((v, k));
+                sum_k += i64::from(k);
+                n_cones += 1;
+            }
+        }
+        if closed && sum_k != four_chi {
+            return Err(RoundError::Internal(format!(
+                "component {c}: indices sum to {sum_k}, not 4 chi = {four_chi}"
+            )));
+        }
+        for (i, &v) in p.global.iter().enumerate() {
+            phi[v] = lphi[i];
+        }
+        components.push(ComponentCones {
+            n_cones,
+            sum_k,
+            four_chi,
+            n_boundary_loops: topo[c].n_boundary_loops,
+            energy: energy(p, &lphi),
+        });
+    }
+    cones.sort_by_key(|c| c.0);
+    Ok(RoundedCones {
+        cones,
+        phi,
+        order,
+        components,
+    })
+}
+
+/// The conformal metric with exactly the given cones (all other interior
+/// vertices flat), for imported cones: one solve per component. On a closed
+/// component the cones must satisfy Gauss-Bonnet (`sum k = 4 chi`).
+pub fn metric_for_cones(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    cones: &[(VertexId, i32)],
+    cfg: &RoundConfig,
+) -> Result<RoundedCones, RoundError> {
+    let geom = Geometry::new(mesh, positions)?;
+    let problems = problems(mesh, &geom)?;
+    let topo = mesh.component_topology();
+    let mut k_of = vec![0i32; mesh.n_vertices()];
+    for &(v, k) in cones {
+        if v.index() >= mesh.n_vertices() || mesh.is_boundary_vertex(v) {
+            return Err(RoundError::BadCandidate {
+                vertex: v,
+                why: "not an interior vertex of the mesh",
+            });
+        }
+        if k.abs() >= 4 {
+            return Err(RoundError::ConeTooLarge { vertex: v, k });
+        }
+        k_of[v.index()] = k;
+    }
+    let mut phi = VertexData::from_elem(0.0, mesh.n_vertices());
+    let mut components = Vec::new();
+    for (c, p) in problems.iter().enumerate() {
+        let n = p.n();
+        let closed = p.interior.iter().all(|&b| b);
+        let four_chi = 4 * topo[c].euler_characteristic;
+        let sum_k: i64 = p.global.iter().map(|v| i64::from(k_of[v.index()])).sum();
+        if closed && sum_k != four_chi {
+            return Err(RoundError::GaussBonnet {
+                component: c as u32,
+                chi: topo[c].euler_characteristic,
+                sum_k,
+            });
+        }
+        let mut constrained = p.interior.clone();
+        if closed {
+            // Gauss-Bonnet makes one constraint redundant: leave the first vertex free.
+            constrained[0] = false;
+        }
+        let rhs: Vec<f64> = (0..n)
+            .map(|i| f64::from(k_of[p.global[i].index()]) * FRAC_PI_2 - p.curvature[i])
+            .collect();
+        let lphi = if constrained.iter().any(|&b| b) {
+            let mut s = solver_for(p, cfg.solver, c as u32)?;
+            s.solve(&constrained, &rhs)
+                .map_err(|source| RoundError::Solve {
+                    component: c as u32,
+                    source,
+                })?
+                .phi
+        } else {
+            vec![0.0; n]
+        };
+        for (i, &v) in p.global.iter().enumerate() {
+            phi[v] = lphi[i];
+        }
+        components.push(ComponentCones {
+            n_cones: p.global.iter().filter(|v| k_of[v.index()] != 0).count(),
+            sum_k,
+            four_chi,
+            n_boundary_loops: topo[c].n_boundary_loops,
+            energy: energy(p, &lphi),
+        });
+    }
+    let mut cones: Vec<(VertexId, i32)> = cones.iter().copied().filter(|c| c.1 != 0).collect();
+    cones.sort_by_key(|c| c.0);
+    Ok(RoundedCones {
+        cones,
+        phi,
+        order: Vec::new(),
+        components,
+    })
+}
+
+/// A rounded generator loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoopRounding {
+    /// Holonomy angle before rounding.
+    pub angle: f64,
+    /// Rounded index.
+    pub k: i32,
+}
+
+/// Which metric the loop holonomies were evaluated in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HolonomyMetric {
+    /// Edge lengths `l_ij exp((phi_i + phi_j) / 2)` (the paper's choice).
+    ScaledLengths,
+    /// The scaled lengths violate the triangle inequality somewhere (strong
+    /// cones on a coarse mesh): corner angles linearized in `phi`,
+    /// `theta_i + cot(theta_k)/2 (phi_j - phi_i) + cot(theta_j)/2 (phi_k - phi_i)`,
+    /// the first-order model under which the curvature is `K + L phi`.
+    Linearized,
+}
+
+/// Rounds the holonomy of every generator loop in the metric `phi`. Uses the
+/// scaled edge lengths when they form a valid metric, the linearized angles
+/// otherwise (see [`HolonomyMetric`]).
+pub fn round_loops(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    phi: &VertexData<f64>,
+    generators: &[GeneratorLoop],
+) -> Result<(Vec<LoopRounding>, HolonomyMetric), RoundError> {
+    let geom = Geometry::new(mesh, positions)?;
+    let lengths = scale_lengths(mesh, geom.edge_lengths(), phi);
+    let (angles, metric) = match corner_angles_from_lengths(mesh, &lengths) {
+        Ok(a) => (a, HolonomyMetric::ScaledLengths),
+        Err(discrete_geometry::GeometryError::TriangleInequality { .. }) => (
+            linearized_angles(mesh, geom.corner_angles(), phi),
+            HolonomyMetric::Linearized,
+        ),
+        Err(e) => return Err(RoundError::Metric(e)),
+    };
+    let loops = generators
+        .iter()
+        .enumerate()
+        .map(|(index, g)| {
+            let a = chain_holonomy(mesh, &angles, &g.faces).map_err(|source| RoundError::Chain { index, source })?;
+            let (k, _) = nearest_index(a);
+            Ok(LoopRounding { angle: a, k })
+        })
+        .collect::<Result<Vec<_>, RoundError>>()?;
+    Ok((loops, metric))
+}
+
+/// Corner angles to first order in `phi` (Springborn et al. 2008:
+/// `d theta_i / d phi_j = cot(theta_k) / 2`, `d theta_i / d phi_i = -(cot theta_j + cot theta_k) / 2`).
+fn linearized_angles(
+    mesh: &ManifoldMesh,
+    angles: &incflat_mesh::CornerData<f64>,
+    phi: &VertexData<f64>,
+) -> incflat_mesh::CornerData<f64> {
+    let mut out = angles.clone();
+    for f in mesh.face_ids() {
+        let vs = mesh.face_vertices(f);
+        for i in 0..3 {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            let c = |l: usize| incflat_mesh::CornerId::new(3 * f.index() + l);
+            let cot = |l: usize| {
+                let t = angles[c(l)];
+                t.cos() / t.sin()
+            };
+            let (pi, pj, pk) = (phi[vs[i]], phi[vs[j]], phi[vs[k]]);
+            out[c(i)] = angles[c(i)] + 0.5 * cot(k) * (pj - pi) + 0.5 * cot(j) * (pk - pi);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The linearized angles reproduce the linearized curvature `K + L phi` on
+    /// every vertex ring: the holonomy model agrees with the rounding model.
+    #[test]
+    fn linearized_ring_holonomy_is_the_linearized_curvature() {
+        let n = 6u32;
+        let m = 5u32;
+        let id = |i: u32, j: u32| (i % n) * m + (j % m);
+        let mut faces = Vec::new();
+        let mut pos = Vec::new();
+        for i in 0..n {
+            for j in 0..m {
+                let (a, b) = (
+                    std::f64::consts::TAU * f64::from(i) / f64::from(n),
+                    std::f64::consts::TAU * f64::from(j) / f64::from(m),
+                );
+                let r = 1.0 + 0.4 * b.cos();
+                pos.push([r * a.cos(), r * a.sin(), 0.4 * b.sin()]);
+                faces.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                faces.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        let mesh = ManifoldMesh::new((n * m) as usize, &faces).unwrap();
+        let positions = VertexData::from_vec(pos);
+        let geom = Geometry::new(&mesh, &positions).unwrap();
+        let phi: VertexData<f64> = mesh.vertices().map(|v| 0.3 * (f64::from(v.0) * 0.7).sin()).collect();
+        let lin = linearized_angles(&mesh, geom.corner_angles(), &phi);
+        let w = geom.cotan_weights().unwrap();
+        let lphi = discrete_geometry::apply_laplacian(&mesh, w, &phi);
+        for v in mesh.vertices() {
+            let ring: Vec<_> = mesh.outgoing(v).filter_map(|h| mesh.face(h)).collect();
+            let a = chain_holonomy(&mesh, &lin, &ring).unwrap();
+            let want = geom.vertex_curvatures()[v] + lphi[v];
+            assert!((a - want).abs() < 1e-12, "{v}: {a} vs {want}");
+        }
+    }
+}

@@ -1,0 +1,148 @@
+//! Greedy rounding and loop holonomies on the committed fixtures.
+
+#![allow(clippy::unwrap_used)] // a test: panics are failures
+
+use std::f64::consts::FRAC_PI_2;
+
+use cone_flatten::{flatten, FlattenConfig, SolverChoice};
+use cone_round::{metric_for_cones, round_candidates, round_loops, RoundConfig, RoundError, RoundedCones};
+use discrete_geometry::{generator_loops, tree_cotree, Geometry};
+use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
+
+fn load(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {
+    let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(file)).unwrap();
+    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
+    (c.mesh, VertexData::from_vec(c.positions))
+}
+
+/// The fixture with coordinates moved by a deterministic pseudo-random amount
+/// (at most 0.5% of the bounding box), to break the exact symmetric ties of the
+/// generated fixtures, which round-off resolves differently in different solvers.
+fn load_jittered(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {
+    let (m, mut p) = load(file);
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for q in p.iter() {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    let scale = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 0.01;
+    for q in p.as_mut_slice() {
+        for x in q.iter_mut() {
+            *x += scale * next();
+        }
+    }
+    (m, p)
+}
+
+fn flatten_and_round(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, solver: SolverChoice) -> RoundedCones {
+    let f = flatten(
+        m,
+        p,
+        &FlattenConfig {
+            solver,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+    round_candidates(m, p, &ids, &f.phi, &RoundConfig { solver }).unwrap()
+}
+
+#[test]
+fn subdivided_cube_gives_eight_cones_of_index_one() {
+    let (m, p) = load("cube.obj");
+    let r = flatten_and_round(&m, &p, SolverChoice::Incremental);
+    assert_eq!(r.cones.len(), 8);
+    assert!(r.cones.iter().all(|c| c.1 == 1), "{:?}", r.cones);
+    assert_eq!(r.components[0].sum_k, 8);
+}
+
+#[test]
+fn closed_fixtures_sum_to_four_chi_and_loops_round() {
+    for file in [
+        "icosphere.obj",
+        "torus.obj",
+        "double_torus.obj",
+        "cube.obj",
+        "two_spheres.obj",
+    ] {
+        let (m, p) = load(file);
+        let r = flatten_and_round(&m, &p, SolverChoice::Incremental);
+        let topo = m.component_topology();
+        for (c, comp) in r.components.iter().enumerate() {
+            assert_eq!(comp.sum_k, 4 * topo[c].euler_characteristic, "{file} component {c}");
+        }
+        if file == "torus.obj" {
+            assert_eq!(r.components[0].sum_k, 0);
+        }
+        let g = Geometry::new(&m, &p).unwrap();
+        let tc = tree_cotree(&m, g.edge_lengths());
+        let gens = generator_loops(&m, &tc);
+        let (loops, _) = round_loops(&m, &p, &r.phi, &gens).unwrap();
+        assert_eq!(loops.len(), gens.len(), "{file}");
+        for l in &loops {
+            assert!(
+                (l.angle - f64::from(l.k) * FRAC_PI_2).abs() <= FRAC_PI_2 / 2.0 + 1e-12,
+                "{file}: {l:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn incremental_rounding_matches_from_scratch_solves() {
+    for file in ["double_torus.obj", "torus.obj", "annulus.obj", "icosphere.obj"] {
+        let (m, p) = load_jittered(file);
+        let a = flatten_and_round(&m, &p, SolverChoice::Incremental);
+        let b = flatten_and_round(&m, &p, SolverChoice::Naive);
+        assert_eq!(a.cones, b.cones, "{file}");
+        assert_eq!(a.order.len(), b.order.len(), "{file}");
+        for (x, y) in a.order.iter().zip(&b.order) {
+            assert_eq!((x.vertex, x.k), (y.vertex, y.k), "{file}");
+            assert!((x.curvature - y.curvature).abs() < 1e-8, "{file}");
+            assert!((x.energy - y.energy).abs() < 1e-8 * x.energy.abs().max(1.0), "{file}");
+        }
+        for v in m.vertices() {
+            assert!((a.phi[v] - b.phi[v]).abs() < 1e-8, "{file}: phi at {v}");
+        }
+    }
+}
+
+#[test]
+fn the_metric_of_given_cones_has_those_cones() {
+    let (m, p) = load("cube.obj");
+    let g = Geometry::new(&m, &p).unwrap();
+    let corners: Vec<(VertexId, i32)> = m
+        .vertices()
+        .filter(|&v| g.vertex_curvatures()[v] > 1.0)
+        .map(|v| (v, 1))
+        .collect();
+    assert_eq!(corners.len(), 8);
+    let r = metric_for_cones(&m, &p, &corners, &RoundConfig::default()).unwrap();
+    assert!(
+        r.phi.iter().all(|x| x.abs() < 1e-9),
+        "the cube's own metric already has these cones"
+    );
+    let e = metric_for_cones(&m, &p, &corners[..7], &RoundConfig::default()).unwrap_err();
+    assert!(matches!(e, RoundError::GaussBonnet { sum_k: 7, .. }), "{e}");
+}
+
+#[test]
+fn a_tetrahedron_is_too_coarse_for_cones_below_four() {
+    // Its four vertices are pairwise adjacent, so flattening leaves one candidate
+    // with all 4 pi of curvature: k = 8 has no positive cone angle.
+    let (m, p) = load("tetrahedron.obj");
+    let f = flatten(&m, &p, &FlattenConfig::default()).unwrap();
+    let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+    let e = round_candidates(&m, &p, &ids, &f.phi, &RoundConfig::default()).unwrap_err();
+    assert!(matches!(e, RoundError::ConeTooLarge { k: 8, .. }), "{e}");
+}
