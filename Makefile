@@ -78,7 +78,7 @@ clean-out:
 	rm -rf $(OUT)
 
 # Benchmarks (tools/bench/bench.py): timing, candidates and scaling on the shared
-# meshes, run sequentially; writes BENCHMARKS.md. Takes a while (~15 min).
+# meshes, run sequentially; writes BENCHMARKS.md. Takes about 6 min on 2 cores.
 BENCH_ARGS ?=
 .PHONY: bench
 bench: build

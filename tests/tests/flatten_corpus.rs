@@ -3,7 +3,8 @@
 //! meshes camelhead, face, lion, beetle): every candidate's |curvature| below
 //! 3 pi / 4 at a final threshold below pi, flattened vertices flat, Gauss-Bonnet
 //! conserved, candidates isolated; fandisk and elephant between the paper's cone
-//! count and twice it.
+//! count and twice it, both for the candidates and for the cones after rounding
+//! (all with k = +-1).
 //!
 //! Skipped when `../shared/meshes` is missing. Meshes over 150K faces
 //! (igea_268k) run only with `INCFLAT_SLOW_TESTS=1`.
@@ -103,7 +104,38 @@ fn flattening_meets_the_required_outcome_on_the_corpus() {
             "elephant" => assert!((118..=236).contains(&n), "elephant: {n} candidates (paper: 118)"),
             _ => {}
         }
-        eprintln!("{name}: {n} candidates, max |curvature| {max:.4}");
+        // Rounding: indices sum to 4 chi on closed components; with the default
+        // config every cone has k = +-1; fandisk and elephant land between the
+        // paper's cone count (its N_final) and twice it.
+        let ids: Vec<_> = f.candidates.iter().map(|c| c.0).collect();
+        let r = cone_round::round_candidates(
+            &c.mesh,
+            &VertexData::from_vec(c.positions.clone()),
+            &ids,
+            &f.phi,
+            &cone_round::RoundConfig::default(),
+        )
+        .unwrap_or_else(|e| panic!("{name}: rounding: {e}"));
+        for (i, comp) in r.components.iter().enumerate() {
+            if topo[i].n_boundary_loops == 0 {
+                assert_eq!(comp.sum_k, comp.four_chi, "{name}: component {i}");
+            }
+        }
+        let big: Vec<_> = r.cones.iter().filter(|c| c.1.abs() != 1).collect();
+        assert!(big.is_empty(), "{name}: cones with |k| != 1: {big:?}");
+        match name {
+            "fandisk" => assert!((28..=56).contains(&r.cones.len()), "fandisk: {} cones", r.cones.len()),
+            "elephant" => assert!(
+                (118..=236).contains(&r.cones.len()),
+                "elephant: {} cones",
+                r.cones.len()
+            ),
+            _ => {}
+        }
+        eprintln!(
+            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding",
+            r.cones.len()
+        );
         ran.push(name.to_string());
     }
     assert!(

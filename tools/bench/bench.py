@@ -361,6 +361,7 @@ class Bench:
         t0 = time.perf_counter()
         self.started = _dt.datetime.now(_dt.timezone.utc)
         self.load_start = os.getloadavg()
+        self.git = self.git_state()  # at start: the binaries were built from this tree
         # Sequential: small meshes first, one command at a time.
         for n in allm:
             self.flatten(n, "incremental")
@@ -375,6 +376,16 @@ class Bench:
         raw = self.work / "results.json"
         raw.write_text(json.dumps(self.results, indent=1, default=str))
         log(f"raw results: {raw}")
+
+    @staticmethod
+    def git_state():
+        def sh(*a):
+            try:
+                return subprocess.run(a, capture_output=True, text=True, cwd=REPO).stdout.strip()
+            except OSError:
+                return ""
+        return (sh("git", "rev-parse", "HEAD") or "unknown",
+                bool(sh("git", "status", "--porcelain", "--untracked-files=no")))
 
     # --- report --------------------------------------------------------------
     def machine(self) -> list[str]:
@@ -395,8 +406,7 @@ class Bench:
             except OSError:
                 return ""
 
-        commit = sh("git", "rev-parse", "HEAD") or "unknown"
-        dirty = sh("git", "status", "--porcelain", "--untracked-files=no")
+        commit, dirty = self.git
         rustc = sh("rustc", "--version")
         nproc = sh("nproc") or str(os.cpu_count())
         return [
@@ -404,7 +414,7 @@ class Bench:
             f"- Machine: `nproc` = {nproc}; CPU: {cpu}; memory: {mem}; {platform.system()} {platform.release()}",
             f"- Load average (1/5/15 min) at start {'/'.join(f'{x:.2f}' for x in self.load_start)}, "
             f"at end {'/'.join(f'{x:.2f}' for x in self.load_end)} (shared machine)",
-            f"- Git commit: `{commit}`" + (" with uncommitted changes in tracked files (binaries built from the working tree)" if dirty else ""),
+            f"- Git commit at start: `{commit}`" + (" with uncommitted changes in tracked files (binaries built from the working tree)" if dirty else ""),
             f"- {rustc}; release profile; binaries snapshotted at start (sha256 prefix: "
             + ", ".join(f"{b} `{d}`" for b, d in self.bin_digest.items()) + ")",
             f"- Peak memory: {'GNU time `%M` (max RSS, KiB)' if self.runner.gnu_time else 'os.wait4 ru_maxrss'}",

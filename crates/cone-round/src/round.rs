@@ -35,12 +35,19 @@ use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
 pub struct RoundConfig {
     /// The constrained solver.
     pub solver: SolverChoice,
+    /// Round candidates only to indices with `|k| <= max_index` (the nearest such
+    /// multiple of pi/2, which is also the queue key). With 1 every cone gets
+    /// `k = +-1` (cone angles 3 pi/2 and 5 pi/2): curvature that would make a
+    /// `k = +-2` cone moves on to the remaining candidates. The last candidate of
+    /// a closed component takes what Gauss-Bonnet leaves. `None`: any `|k| < 4`.
+    pub max_index: Option<i32>,
 }
 
 impl Default for RoundConfig {
     fn default() -> Self {
         Self {
             solver: SolverChoice::Incremental,
+            max_index: Some(1),
         }
     }
 }
@@ -143,7 +150,15 @@ fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
 }
 
 fn nearest_index(kappa: f64) -> (i32, f64) {
-    let k = (kappa / FRAC_PI_2).round();
+    nearest_allowed(kappa, None)
+}
+
+/// The nearest multiple `k pi/2` with `|k| <= max` and its distance.
+fn nearest_allowed(kappa: f64, max: Option<i32>) -> (i32, f64) {
+    let mut k = (kappa / FRAC_PI_2).round();
+    if let Some(m) = max {
+        k = k.clamp(-f64::from(m), f64::from(m));
+    }
     (k as i32, (kappa - k * FRAC_PI_2).abs())
 }
 
@@ -151,8 +166,8 @@ fn nearest_index(kappa: f64) -> (i32, f64) {
 /// quantized to 1e-9 rad so that round-off (for example between solvers) cannot
 /// reorder candidates that are equally close, such as the saturated candidates
 /// at exactly +-pi/2; ties go to the smaller vertex id.
-fn queue_key(kappa: f64) -> u64 {
-    (nearest_index(kappa).1 * 1e9).floor() as u64
+fn queue_key(kappa: f64, max: Option<i32>) -> u64 {
+    (nearest_allowed(kappa, max).1 * 1e9).floor() as u64
 }
 
 fn problems(mesh: &ManifoldMesh, geom: &Geometry<'_>) -> Result<Vec<LocalProblem>, RoundError> {
@@ -214,21 +229,28 @@ pub fn round_candidates(
         let mut solver: Option<ConstrainedSolver> = None;
         let mut sum_k = 0i64;
         let mut n_cones = 0usize;
+        let mut k_local = vec![0i32; n];
+        let mut free_last: Option<usize> = None;
         while !remaining.is_empty() {
             let (pos, &i) = remaining
                 .iter()
                 .enumerate()
-                .min_by_key(|(_, &i)| (queue_key(kappa[i]), i))
+                .min_by_key(|(_, &i)| (queue_key(kappa[i], None), i))
                 .ok_or_else(|| RoundError::Internal("empty candidate queue".into()))?;
-            let (k, dist) = nearest_index(kappa[i]);
+            let last = closed && remaining.len() == 1;
+            // The last candidate of a closed component takes what Gauss-Bonnet leaves.
+            let (k, dist) = if last {
+                nearest_index(kappa[i])
+            } else {
+                nearest_allowed(kappa[i], cfg.max_index)
+            };
             let before = kappa[i];
             let v = p.global[i];
-            if k.abs() >= 4 {
+            if k.abs() >= 4 && !(last && cfg.max_index.is_some()) {
                 return Err(RoundError::ConeTooLarge { vertex: v, k });
             }
             remaining.swap_remove(pos);
-            if closed && remaining.is_empty() {
-                // The last candidate of a closed component: Gauss-Bonnet fixes it.
+            if last {
                 if dist > 1e-6 {
                     return Err(RoundError::Internal(format!(
                         "last candidate {v} has curvature {} off a multiple of pi/2",
@@ -256,8 +278,72 @@ pub fn round_candidates(
                 k,
                 energy: energy(p, &lphi),
             });
+            k_local[i] = k;
+            if last {
+                free_last = Some(i);
+            }
+        }
+        // A cone beyond `max_index` (it can only be the last one of a closed
+        // component, which takes what Gauss-Bonnet leaves) is split: one unit of
+        // its index moves to a vertex two edges away, not next to any cone, with
+        // the input curvature of the same sign as large as possible.
+        if let Some(max) = cfg.max_index {
+            while let Some(i) = (0..n).find(|&i| k_local[i].abs() > max) {
+                let sign = k_local[i].signum();
+                let near_cone = |w: usize| k_local[w] != 0 || p.neighbors(w).iter().any(|&x| k_local[x] != 0);
+                let mut best: Option<usize> = None;
+                for &j in p.neighbors(i) {
+                    for &w in p.neighbors(j) {
+                        if w == i || p.neighbors(i).contains(&w) || !p.interior[w] || near_cone(w) {
+                            continue;
+                        }
+                        let better = match best {
+                            None => true,
+                            Some(b) => {
+                                (f64::from(sign) * p.curvature[w], std::cmp::Reverse(w))
+                                    .partial_cmp(&(f64::from(sign) * p.curvature[b], std::cmp::Reverse(b)))
+                                    == Some(std::cmp::Ordering::Greater)
+                            }
+                        };
+                        if better {
+                            best = Some(w);
+                        }
+                    }
+                }
+                let Some(w) = best else { break };
+                k_local[i] -= sign;
+                k_local[w] = sign;
+                for x in [i, w] {
+                    if free_last != Some(x) {
+                        constrained[x] = true;
+                        rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
+                    }
+                }
+                let s = match &mut solver {
+                    Some(s) => s,
+                    None => solver.insert(solver_for(p, cfg.solver, comp)?),
+                };
+                let sol = s.solve(&constrained, &rhs).map_err(|source| RoundError::Solve {
+                    component: comp,
+                    source,
+                })?;
+                lphi = sol.phi;
+                let l = p.apply_laplacian(&lphi);
+                kappa = p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect();
+                order.push(RoundStep {
+                    vertex: p.global[w],
+                    curvature: 0.0,
+                    k: sign,
+                    energy: energy(p, &lphi),
+                });
+            }
+        }
+        for (i, &k) in k_local.iter().enumerate() {
+            if k.abs() >= 4 {
+                return Err(RoundError::ConeTooLarge { vertex: p.global[i], k });
+            }
             if k != 0 {
-                cones.push((v, k));
+                cones.push((p.global[i], k));
                 sum_k += i64::from(k);
                 n_cones += 1;
             }

@@ -54,7 +54,17 @@ fn flatten_and_round(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, solver: SolverC
     )
     .unwrap();
     let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
-    round_candidates(m, p, &ids, &f.phi, &RoundConfig { solver }).unwrap()
+    round_candidates(
+        m,
+        p,
+        &ids,
+        &f.phi,
+        &RoundConfig {
+            solver,
+            ..Default::default()
+        },
+    )
+    .unwrap()
 }
 
 #[test]
