@@ -167,7 +167,7 @@ impl Default for SolverOptions {
             max_bordered: 1000,
             refactor_ratio: 1.0,
             tolerance: 1e-10,
-            target: 1e-13,
+            target: 1e-11,
             stationarity_target: 1e-12,
             max_refinement: 6,
         }
