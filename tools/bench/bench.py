@@ -50,9 +50,9 @@ SCALING_MESHES = ["bunny_1k", "rocker_arm_1250", "torus_4k", "fandisk", "camelhe
 
 # Paper, Table 1 (T_flat in seconds, N_final cones).
 PAPER = {
-    "fandisk": {"faces": 14454, "t_flat": 6.52, "cones": 28},
-    "elephant": {"faces": 49918, "t_flat": 22.4, "cones": 118},
-    "bunny_closed": {"faces": 111364, "t_flat": 91.1, "cones": 44, "note": "paper: 111K-face bunny"},
+    "fandisk": {"faces": 14454, "t_flat": 6.52, "t_rnd": 6.03, "cones": 28},
+    "elephant": {"faces": 49918, "t_flat": 22.4, "t_rnd": 95.7, "cones": 118},
+    "bunny_closed": {"faces": 111364, "t_flat": 91.1, "t_rnd": 133.0, "cones": 44, "note": "paper: 111K-face bunny"},
 }
 # Targets (seconds, incremental flattening).
 TIME_TARGETS = {"fandisk": 1.0, "elephant": 3.0, "kitten": 6.0, "bunny_closed": 6.0}
@@ -61,7 +61,10 @@ SPEEDUP_MIN_FACES = 14454
 KAPPA_MAX = 3 * PI / 4
 EPS_MAX = PI
 
-STAGE_BINS = ["mesh-io", "discrete-geometry", "cone-flatten", "incflat-inspect"]
+STAGE_BINS = ["mesh-io", "discrete-geometry", "cone-flatten", "cone-round", "incflat-inspect"]
+# (d) rounding: meshes, and time targets (seconds, incremental).
+ROUND_MESHES = ["fandisk", "elephant", "bunny_closed"]
+ROUND_TARGETS = {"fandisk": 0.5, "elephant": 3.0, "bunny_closed": 3.0}
 
 
 # --- small helpers -----------------------------------------------------------
@@ -347,6 +350,67 @@ class Bench:
         rec[mode] = summ
         return summ
 
+    def round_cones(self, name) -> dict:
+        """cone-round round on the incremental CAND artifact: median of `runs`
+        (incremental), one naive run for the ratio."""
+        rec = self.results.setdefault(name, {})
+        flat = self.flatten(name, "incremental")
+        d = self.mesh_dir(name)
+        out = {"ok": False, "runs": []}
+        rec["round"] = out
+        if not flat.get("ok"):
+            out["error"] = "flattening failed"
+            return out
+        for solver, n in (("incremental", self.args.runs), ("naive", 1)):
+            for i in range(n):
+                log(f"{name}: cone-round {solver} run {i + 1}/{n}")
+                art = d / f"cones-{solver}.art"
+                argv = [str(self.bin / "cone-round"), "round", "--mesh", str(d / "mesh.art"), "--geometry",
+                        str(d / "geometry.art"), "--candidates", str(d / "cand-incremental.art"), "-o", str(art)]
+                if solver == "naive":
+                    cfg = d / "round-naive.toml"
+                    cfg.write_text('solver = "naive"\n')
+                    argv += ["--config", str(cfg)]
+                r = self.runner.run(argv, self.args.timeout)
+                out["runs"].append({"solver": solver, "wall": r["wall"], "rc": r["rc"]})
+                if r["rc"] != 0:
+                    out["error"] = f"{solver}: rc={r['rc']}: {last_line(r['stderr'])}"
+                    return out
+        j = self.inspect(d / "cones-incremental.art")
+        s = (j or {}).get("summary", {})
+        out["cones"] = s.get("cones", {}).get("count")
+        out["by_k"] = s.get("cones", {}).get("by_k", {})
+        out["wall"] = median([r["wall"] for r in out["runs"] if r["solver"] == "incremental"])
+        out["naive_wall"] = median([r["wall"] for r in out["runs"] if r["solver"] == "naive"])
+        out["ok"] = True
+        return out
+
+    def report_rounding(self) -> list[str]:
+        L = ["## (d) Rounding (cone-round)", "",
+             "`cone-round round` on the safeguarded candidates of (b): whole-process wall time, median of "
+             f"{self.args.runs} runs (incremental solver), the naive solver once; cones by index k; the paper's "
+             "T_rnd and N_final (Table 1). Targets: fandisk <= 0.5 s, elephant and bunny_closed <= 3 s, every "
+             "cone k = +-1, and on fandisk / elephant a cone count between the paper's and twice it.", "",
+             "| mesh | F | cones | by k | wall s | naive wall s | naive / incr. | paper T_rnd s | paper N_final | target s | meets |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---|"]
+        for n in getattr(self, "rounding", []):
+            r = self.results.get(n, {}).get("round", {})
+            m = self.meta(n)
+            p = PAPER.get(n, {})
+            if not r.get("ok"):
+                L.append(f"| {n} | {m.get('F')} | failed: {cell(str(r.get('error')))} | | | | | | | | ✗ |")
+                continue
+            byk = ", ".join(f"{k}: {v}" for k, v in sorted(r["by_k"].items(), key=lambda kv: int(kv[0])))
+            ok = r["wall"] <= ROUND_TARGETS.get(n, float("inf")) and all(abs(int(k)) == 1 for k in r["by_k"])
+            if "cones" in p:
+                ok = ok and p["cones"] <= (r["cones"] or 0) <= 2 * p["cones"]
+            ratio = r["naive_wall"] / r["wall"] if r["wall"] else None
+            L.append(f"| {n} | {m.get('F')} | {r['cones']} | {byk} | {fmt(r['wall'])} | {fmt(r['naive_wall'])} | "
+                     f"{fmt(ratio, 1)}× | {fmt(p.get('t_rnd'))} | {p.get('cones', '–')} | "
+                     f"{fmt(ROUND_TARGETS.get(n))} | {'✓' if ok else '✗'} |")
+        L.append("")
+        return L
+
     # -- the whole run
     def run(self):
         only = set(self.args.only.split(",")) if self.args.only else None
@@ -354,6 +418,7 @@ class Bench:
         self.timing = sel(TIMING_MESHES)
         self.quality = sel(CLOSED_MESHES + BOUNDARY_MESHES)
         self.scaling = sorted(sel(SCALING_MESHES), key=lambda n: (self.meta(n).get("F") or 0, n))
+        self.rounding = sel(ROUND_MESHES)
         allm = sorted(set(self.timing + self.quality + self.scaling),
                       key=lambda n: (self.meta(n).get("F") or 0, n))
         self.naive_meshes = [n for n in allm if n in set(self.timing + self.scaling)
@@ -368,6 +433,8 @@ class Bench:
         for n in allm:
             if n in self.naive_meshes:
                 self.flatten(n, "naive")
+        for n in self.rounding:
+            self.round_cones(n)
         for n in allm:
             if n in self.quality and not self.args.no_literal:
                 self.flatten(n, "literal")
@@ -438,6 +505,7 @@ class Bench:
         L.extend(self.report_timing())
         L.extend(self.report_quality())
         L.extend(self.report_scaling())
+        L.extend(self.report_rounding())
         L.extend(self.report_misses())
         return "\n".join(L) + "\n"
 
