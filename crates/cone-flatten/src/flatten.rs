@@ -150,8 +150,10 @@ pub(crate) fn flatten_component(
     let mut steps = 0u64;
     let mut stop = if n_interior == 0 { "no-interior" } else { "isolated" };
     // With no interior vertex there is nothing to flatten.
-    #[allow(clippy::while_immutable_condition)] // the loop ends by `break`
-    while n_interior > 0 {
+    loop {
+        if n_interior == 0 {
+            break;
+        }
         if eps.is_nan() || eps > cfg.max_threshold {
             return Err(FlattenError::Runaway {
                 component,

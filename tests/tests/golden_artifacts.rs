@@ -1,0 +1,59 @@
+//! Backward compatibility: the committed v1 artifacts in `fixtures/artifacts/v1`
+//! still decode with the current code, with the values they were written with,
+//! and their payloads re-encode to the same bytes (the codec is stable).
+
+#![allow(clippy::unwrap_used)] // a test: panics are failures
+
+use std::path::PathBuf;
+
+use incflat_artifact::{candidates::Candidates, codec, cones::Cones, decode, geometry::Geometry, mesh::Mesh, Payload};
+
+fn golden(name: &str) -> Vec<u8> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../fixtures/artifacts/v1")
+        .join(name);
+    std::fs::read(p).unwrap()
+}
+
+fn payload_round_trips<P: Payload + PartialEq + std::fmt::Debug>(bytes: &[u8]) -> P {
+    let a = decode::<P>(bytes).unwrap();
+    let env = incflat_artifact::read_envelope(bytes).unwrap();
+    assert_eq!(env.schema_version, 1);
+    assert_eq!(
+        codec::encode(&a.payload).unwrap(),
+        env.payload,
+        "re-encoding changes the payload bytes"
+    );
+    a.payload
+}
+
+#[test]
+fn v1_artifacts_still_decode() {
+    let mesh_bytes = golden("cube.mesh.art");
+    let mesh: Mesh = payload_round_trips(&mesh_bytes);
+    assert_eq!((mesh.positions.len(), mesh.faces.len()), (98, 192));
+    assert_eq!(mesh.components[0].euler_characteristic, 2);
+    let digest = decode::<Mesh>(&mesh_bytes).unwrap().payload_digest;
+
+    let g_bytes = golden("cube.geometry.art");
+    let g: Geometry = payload_round_trips(&g_bytes);
+    assert_eq!(g.primal_parent.len(), 98);
+    assert!(g.generators.is_empty());
+    decode::<Geometry>(&g_bytes).unwrap().check_mesh(&digest).unwrap();
+
+    let c_bytes = golden("cube.candidates.art");
+    let c: Candidates = payload_round_trips(&c_bytes);
+    assert_eq!(c.candidates.len(), 8);
+    assert!(c
+        .candidates
+        .iter()
+        .all(|k| (k.curvature - std::f64::consts::FRAC_PI_2).abs() < 1e-9));
+    decode::<Candidates>(&c_bytes).unwrap().check_mesh(&digest).unwrap();
+
+    let k_bytes = golden("cube.cones.art");
+    let k: Cones = payload_round_trips(&k_bytes);
+    assert_eq!(k.cones.len(), 8);
+    assert!(k.cones.iter().all(|c| c.k == 1));
+    assert_eq!(k.components[0].sum_k, 8);
+    decode::<Cones>(&k_bytes).unwrap().check_mesh(&digest).unwrap();
+}
