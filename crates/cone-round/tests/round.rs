@@ -20,26 +20,7 @@ fn load(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {
 /// generated fixtures, which round-off resolves differently in different solvers.
 fn load_jittered(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {
     let (m, mut p) = load(file);
-    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-    let mut next = move || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for q in p.iter() {
-        for k in 0..3 {
-            lo[k] = lo[k].min(q[k]);
-            hi[k] = hi[k].max(q[k]);
-        }
-    }
-    let scale = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * 0.01;
-    for q in p.as_mut_slice() {
-        for x in q.iter_mut() {
-            *x += scale * next();
-        }
-    }
+    incflat_testkit::jitter(p.as_mut_slice(), 0.01);
     (m, p)
 }
 

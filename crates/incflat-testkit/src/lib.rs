@@ -150,3 +150,32 @@ pub fn fixtures_dir() -> PathBuf {
         .join("fixtures")
         .join("meshes")
 }
+
+/// Moves every coordinate by a deterministic pseudo-random amount of at most
+/// `fraction / 2` of the largest bounding-box extent (a fixed LCG, so the result
+/// is the same on every run). The generated fixtures are exactly symmetric, and
+/// exact ties in |curvature| are broken by vertex id and by round-off, which
+/// differs between solvers and labelings: tests that compare such runs use
+/// jittered positions.
+pub fn jitter(positions: &mut [[f64; 3]], fraction: f64) {
+    let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+    let mut next = move || {
+        state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for q in positions.iter() {
+        for k in 0..3 {
+            lo[k] = lo[k].min(q[k]);
+            hi[k] = hi[k].max(q[k]);
+        }
+    }
+    let scale = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max) * fraction;
+    for q in positions.iter_mut() {
+        for x in q.iter_mut() {
+            *x += scale * next();
+        }
+    }
+}
