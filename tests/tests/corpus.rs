@@ -9,24 +9,11 @@
 #![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures, notes go to stderr
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
 use discrete_geometry::{cut_graph, cut_mesh, generator_loops, tree_cotree, Geometry, LoopKind};
 use incflat_mesh::VertexData;
 use mesh_io::{clean, input::read_path, CleanOptions, MeshError};
 use serde_json::Value;
-
-fn shared() -> Option<PathBuf> {
-    let p = std::env::var_os("INCFLAT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join("..")
-                .join("shared")
-        });
-    p.join("meshes").join("index.json").is_file().then_some(p)
-}
 
 /// What the dirty meshes must give without `--weld`, by name.
 fn expected_error(name: &str) -> Option<&'static str> {
@@ -56,7 +43,7 @@ fn variant(e: &MeshError) -> &'static str {
 
 #[test]
 fn shared_corpus_topology_and_errors() {
-    let Some(root) = shared() else {
+    let Some(root) = incflat_e2e::shared_dir() else {
         eprintln!("note: ../shared/meshes not found; corpus test skipped");
         return;
     };

@@ -12,28 +12,15 @@
 #![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures, notes go to stderr
 
 use std::f64::consts::PI;
-use std::path::PathBuf;
 
 use cone_flatten::{flatten, FlattenConfig, FLAT_TOLERANCE};
 use incflat_mesh::VertexData;
 use mesh_io::{clean, input::read_path, CleanOptions};
 use serde_json::Value;
 
-fn shared() -> Option<PathBuf> {
-    let p = std::env::var_os("INCFLAT_SHARED")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join("..")
-                .join("shared")
-        });
-    p.join("meshes").join("index.json").is_file().then_some(p)
-}
-
 #[test]
 fn flattening_meets_the_required_outcome_on_the_corpus() {
-    let Some(root) = shared() else {
+    let Some(root) = incflat_e2e::shared_dir() else {
         eprintln!("note: ../shared/meshes not found; flattening corpus test skipped");
         return;
     };
