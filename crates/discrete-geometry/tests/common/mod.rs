@@ -70,101 +70,22 @@ pub fn right_isosceles() -> Soup {
     (vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]], vec![[0, 1, 2]])
 }
 
+/// A regular tetrahedron (`incflat-testkit`'s generator).
 pub fn tetrahedron() -> Soup {
-    let p = vec![[1.0, 1.0, 1.0], [1.0, -1.0, -1.0], [-1.0, 1.0, -1.0], [-1.0, -1.0, 1.0]];
-    let f = vec![[0, 1, 2], [0, 2, 3], [0, 3, 1], [1, 3, 2]];
-    (p, f)
+    let t = incflat_testkit::tetrahedron();
+    (t.positions, t.faces)
 }
 
+/// A unit icosphere (`incflat-testkit`'s generator).
 pub fn icosphere(levels: usize) -> Soup {
-    let t = (1.0 + 5f64.sqrt()) / 2.0;
-    let mut p: Vec<[f64; 3]> = vec![
-        [-1.0, t, 0.0],
-        [1.0, t, 0.0],
-        [-1.0, -t, 0.0],
-        [1.0, -t, 0.0],
-        [0.0, -1.0, t],
-        [0.0, 1.0, t],
-        [0.0, -1.0, -t],
-        [0.0, 1.0, -t],
-        [t, 0.0, -1.0],
-        [t, 0.0, 1.0],
-        [-t, 0.0, -1.0],
-        [-t, 0.0, 1.0],
-    ];
-    let mut f: Vec<[u32; 3]> = vec![
-        [0, 11, 5],
-        [0, 5, 1],
-        [0, 1, 7],
-        [0, 7, 10],
-        [0, 10, 11],
-        [1, 5, 9],
-        [5, 11, 4],
-        [11, 10, 2],
-        [10, 7, 6],
-        [7, 1, 8],
-        [3, 9, 4],
-        [3, 4, 2],
-        [3, 2, 6],
-        [3, 6, 8],
-        [3, 8, 9],
-        [4, 9, 5],
-        [2, 4, 11],
-        [6, 2, 10],
-        [8, 6, 7],
-        [9, 8, 1],
-    ];
-    for _ in 0..levels {
-        let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
-        let mut nf = Vec::with_capacity(4 * f.len());
-        let mut m = |a: u32, b: u32, p: &mut Vec<[f64; 3]>| -> u32 {
-            *mid.entry((a.min(b), a.max(b))).or_insert_with(|| {
-                let (x, y) = (p[a as usize], p[b as usize]);
-                p.push([(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0, (x[2] + y[2]) / 2.0]);
-                (p.len() - 1) as u32
-            })
-        };
-        for &[a, b, c] in &f {
-            let ab = m(a, b, &mut p);
-            let bc = m(b, c, &mut p);
-            let ca = m(c, a, &mut p);
-            nf.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
-        }
-        f = nf;
-    }
-    for q in &mut p {
-        let n = (q[0] * q[0] + q[1] * q[1] + q[2] * q[2]).sqrt();
-        for x in q.iter_mut() {
-            *x /= n;
-        }
-    }
-    (p, f)
+    let m = incflat_testkit::icosphere(levels as u32);
+    (m.positions, m.faces)
 }
 
-/// Torus grid with `n` segments around the axis and `m` around the tube.
+/// An `n x m` torus of revolution (`incflat-testkit`'s generator).
 pub fn torus(n: usize, m: usize, big_r: f64, r: f64) -> Soup {
-    let mut p = Vec::new();
-    for i in 0..n {
-        let u = 2.0 * PI * i as f64 / n as f64;
-        for j in 0..m {
-            let v = 2.0 * PI * j as f64 / m as f64;
-            p.push([
-                (big_r + r * v.cos()) * u.cos(),
-                (big_r + r * v.cos()) * u.sin(),
-                r * v.sin(),
-            ]);
-        }
-    }
-    let id = |i: usize, j: usize| ((i % n) * m + (j % m)) as u32;
-    let mut f = Vec::new();
-    for i in 0..n {
-        for j in 0..m {
-            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            f.push([a, b, c]);
-            f.push([a, c, d]);
-        }
-    }
-    (p, f)
+    let t = incflat_testkit::torus(n as u32, m as u32, big_r, r);
+    (t.positions, t.faces)
 }
 
 /// A bumpy square grid disk (`n x n` cells) with alternating diagonals.
