@@ -1,7 +1,6 @@
 //! Test meshes built in code (and a tiny OBJ `v`/`f` reader for real files).
 #![allow(dead_code, unreachable_pub, clippy::unwrap_used)]
 
-use std::collections::HashMap;
 use std::f64::consts::PI;
 
 use incflat_mesh::{ManifoldMesh, VertexData};
