@@ -210,7 +210,13 @@ pub(crate) fn flatten_component(
                 .map(|i| s.kappa[i].abs())
                 .fold(f64::INFINITY, f64::min);
             let amin = if amin.is_finite() { amin } else { eps };
-            let k = (((amin - eps) / cfg.increment).floor() + 1.0).max(1.0);
+            let mut k = (((amin - eps) / cfg.increment).floor() + 1.0).max(1.0);
+            // Do not jump past the threshold at which the cluster rule starts.
+            if let Some(c) = cfg.cluster_threshold {
+                if eps < c && eps + k * cfg.increment > c {
+                    k = ((c - eps) / cfg.increment).ceil().max(1.0);
+                }
+            }
             eps += k * cfg.increment;
             steps += k as u64;
             continue;
@@ -239,7 +245,10 @@ pub(crate) fn flatten_component(
                 truncated = true;
             }
         }
-        let n_new = new.len();
+        let mut by_threshold = vec![false; n];
+        for &i in &new {
+            by_threshold[i] = true;
+        }
         let mut add: Vec<usize> = new;
         add.extend(forced.iter().copied().filter(|&i| s.free(i)));
         add.sort_unstable();
@@ -259,7 +268,7 @@ pub(crate) fn flatten_component(
                 break;
             }
         }
-        let n_new = n_new.min(add.len());
+        let n_new = add.iter().filter(|&&i| by_threshold[i]).count();
         for &i in &add {
             s.omega[i] = true;
         }
@@ -273,20 +282,47 @@ pub(crate) fn flatten_component(
             steps += 1;
         }
     }
-    // Optional limit on the candidate count: flatten the weakest free ones.
+    // Optional limit on the candidate count: flatten the weakest candidates,
+    // frozen ones included (they are released from their +-pi/2 constraint). A
+    // closed component keeps its last free vertex, whose curvature Gauss-Bonnet
+    // fixes, so the limit can be missed only by that one vertex.
     if let Some(max) = cfg.max_candidates {
         loop {
             let n_cand = (0..n).filter(|&i| s.unflattened(i) && s.kappa[i].abs() >= FLAT).count();
-            let mut free: Vec<usize> = (0..n).filter(|&i| s.free(i)).collect();
-            if n_cand <= max || free.is_empty() || (closed && free.len() <= 1) {
+            let n_free = s.n_free();
+            // Candidates that may be flattened: all but the last free vertex of a closed component.
+            let mut pool: Vec<usize> = (0..n)
+                .filter(|&i| s.unflattened(i) && (s.frozen[i] || !closed || n_free > 1))
+                .collect();
+            if n_cand <= max || pool.is_empty() {
+                if n_cand > max {
+                    stop = "max-candidates-unmet";
+                }
                 break;
             }
             stop = "max-candidates";
             let excess = n_cand - max;
-            let batch = if excess <= 32 { 1 } else { excess / 2 }.min(free.len() - usize::from(closed));
-            free.sort_by(|&a, &b| s.kappa[a].abs().total_cmp(&s.kappa[b].abs()).then(a.cmp(&b)));
-            for &i in &free[..batch] {
+            pool.sort_by(|&a, &b| s.kappa[a].abs().total_cmp(&s.kappa[b].abs()).then(a.cmp(&b)));
+            let mut batch = 0;
+            let mut free_left = n_free;
+            for &i in &pool {
+                if batch == if excess <= 32 { 1 } else { excess / 2 } {
+                    break;
+                }
+                if !s.frozen[i] {
+                    if closed && free_left <= 1 {
+                        continue;
+                    }
+                    free_left -= 1;
+                }
                 s.omega[i] = true;
+                s.frozen[i] = false;
+                s.rhs[i] = -p.curvature[i];
+                batch += 1;
+            }
+            if batch == 0 {
+                stop = "max-candidates-unmet";
+                break;
             }
             let seconds = s.solve(component)?;
             history.push(s.record(component, eps, 0, batch, seconds));
@@ -295,9 +331,16 @@ pub(crate) fn flatten_component(
             }
         }
     }
+    // Constraint residual: flattened vertices at 0, frozen ones at +-saturation_value.
     let max_flat_residual = (0..n)
-        .filter(|&i| s.omega[i])
-        .map(|i| s.kappa[i].abs())
+        .filter(|&i| s.omega[i] || s.frozen[i])
+        .map(|i| {
+            if s.frozen[i] {
+                (s.kappa[i].abs() - cfg.saturation_value).abs()
+            } else {
+                s.kappa[i].abs()
+            }
+        })
         .fold(0.0, f64::max);
     let candidates: Vec<usize> = (0..n)
         .filter(|&i| s.unflattened(i) && s.kappa[i].abs() >= FLAT)

@@ -95,6 +95,9 @@ pub enum FlattenError {
     /// Building the local problem failed.
     #[error("{0}")]
     Problem(String),
+    /// The configuration is invalid.
+    #[error("invalid flattening config: {0}")]
+    Config(String),
 }
 
 /// One solve of the loop.
@@ -145,9 +148,13 @@ pub struct ComponentSummary {
     pub max_abs_curvature: f64,
     /// `sum A phi^2`.
     pub energy: f64,
-    /// Largest |K + L phi| on flattened vertices.
+    /// Largest constraint residual: |K + L phi| on flattened vertices,
+    /// ||K + L phi| - saturation_value| on frozen ones.
     pub max_flat_residual: f64,
-    /// `isolated`, `max-candidates` or `no-interior`.
+    /// `isolated` (no two candidates adjacent), `last-vertex` (a closed
+    /// component down to its last free vertex), `max-candidates` (the limit was
+    /// applied), `max-candidates-unmet` (the limit could not be reached) or
+    /// `no-interior`.
     pub stop_reason: &'static str,
 }
 
@@ -186,6 +193,16 @@ pub fn flatten_with_progress(
     cfg: &FlattenConfig,
     progress: &mut dyn FnMut(&StepRecord),
 ) -> Result<Flattening, FlattenError> {
+    if !(cfg.increment.is_finite()
+        && cfg.increment > 0.0
+        && cfg.initial_threshold.is_finite()
+        && cfg.initial_threshold >= 0.0)
+    {
+        return Err(FlattenError::Config(format!(
+            "the increment must be positive and the initial threshold non-negative (got {} and {})",
+            cfg.increment, cfg.initial_threshold
+        )));
+    }
     let geom = discrete_geometry::Geometry::new(mesh, positions)?;
     let weights = geom.cotan_weights()?;
     let problems = problem::local_problems(mesh, weights, geom.vertex_areas_barycentric(), geom.vertex_curvatures())

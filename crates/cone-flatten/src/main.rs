@@ -100,7 +100,7 @@ fn main() -> ExitCode {
         let result = flatten_with_progress(&loaded.mesh, &loaded.positions, &cfg, &mut |s| bar.step(s));
         bar.finish();
         let out = result.map_err(|e| match e {
-            FlattenError::Geometry(_) | FlattenError::Problem(_) => StageError::input(e),
+            FlattenError::Geometry(_) | FlattenError::Problem(_) | FlattenError::Config(_) => StageError::input(e),
             _ => StageError::numerical(e),
         })?;
         let seconds = t.elapsed().as_secs_f64();

@@ -207,3 +207,35 @@ fn same_input_same_result() {
     assert_eq!(a.candidates, b.candidates);
     assert_eq!(a.phi, b.phi);
 }
+
+#[test]
+fn max_candidates_also_releases_frozen_candidates() {
+    // The cube's corners saturate at pi/2 and are frozen; the limit must still hold.
+    let (m, _, f) = run(
+        "cube.obj",
+        &FlattenConfig {
+            max_candidates: Some(2),
+            ..Default::default()
+        },
+    );
+    check_invariants(&m, &f);
+    assert!(f.candidates.len() <= 2, "{:?}", f.candidates);
+    assert_eq!(f.components[0].stop_reason, "max-candidates");
+}
+
+#[test]
+fn invalid_increments_are_rejected() {
+    let (m, p) = load("cube.obj");
+    for increment in [0.0, -0.1, f64::NAN] {
+        let e = flatten(
+            &m,
+            &p,
+            &FlattenConfig {
+                increment,
+                ..Default::default()
+            },
+        )
+        .unwrap_err();
+        assert!(matches!(e, cone_flatten::FlattenError::Config(_)), "{e}");
+    }
+}

@@ -36,10 +36,15 @@ pub struct RoundConfig {
     /// The constrained solver.
     pub solver: SolverChoice,
     /// Round candidates only to indices with `|k| <= max_index` (the nearest such
-    /// multiple of pi/2, which is also the queue key). With 1 every cone gets
-    /// `k = +-1` (cone angles 3 pi/2 and 5 pi/2): curvature that would make a
-    /// `k = +-2` cone moves on to the remaining candidates. The last candidate of
-    /// a closed component takes what Gauss-Bonnet leaves. `None`: any `|k| < 4`.
+    /// multiple of pi/2). With 1 every cone gets `k = +-1` (cone angles 3 pi/2
+    /// and 5 pi/2): curvature that would make a `k = +-2` cone moves on to the
+    /// remaining candidates. The queue key stays the distance to the nearest
+    /// unrestricted multiple, so an over-full candidate is taken early and its
+    /// excess spreads while many candidates remain (keying by the restricted
+    /// distance defers it to the end, where the excess piles onto the last
+    /// candidate: elephant then ends with a k = -4 cone). The last candidate of a
+    /// closed component takes what Gauss-Bonnet leaves, split onto second-ring
+    /// vertices if it exceeds the limit. `None`: any `|k| < 4`.
     pub max_index: Option<i32>,
 }
 
@@ -311,6 +316,7 @@ pub fn round_candidates(
                     }
                 }
                 let Some(w) = best else { break };
+                let before_w = kappa[w];
                 k_local[i] -= sign;
                 k_local[w] = sign;
                 for x in [i, w] {
@@ -332,7 +338,7 @@ pub fn round_candidates(
                 kappa = p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect();
                 order.push(RoundStep {
                     vertex: p.global[w],
-                    curvature: 0.0,
+                    curvature: before_w,
                     k: sign,
                     energy: energy(p, &lphi),
                 });
@@ -395,6 +401,12 @@ pub fn metric_for_cones(
         }
         if k.abs() >= 4 {
             return Err(RoundError::ConeTooLarge { vertex: v, k });
+        }
+        if k_of[v.index()] != 0 || cones.iter().filter(|c| c.0 == v).count() > 1 {
+            return Err(RoundError::BadCandidate {
+                vertex: v,
+                why: "listed twice",
+            });
         }
         k_of[v.index()] = k;
     }

@@ -123,6 +123,10 @@ fn the_metric_of_given_cones_has_those_cones() {
         r.phi.iter().all(|x| x.abs() < 1e-9),
         "the cube's own metric already has these cones"
     );
+    let mut twice = corners.clone();
+    twice.push(corners[0]);
+    let e = metric_for_cones(&m, &p, &twice, &RoundConfig::default()).unwrap_err();
+    assert!(matches!(e, RoundError::BadCandidate { .. }), "{e}");
     let e = metric_for_cones(&m, &p, &corners[..7], &RoundConfig::default()).unwrap_err();
     assert!(matches!(e, RoundError::GaussBonnet { sum_k: 7, .. }), "{e}");
 }

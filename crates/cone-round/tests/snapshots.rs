@@ -42,10 +42,10 @@ fn check(cones_file: &str, mesh_file: &str) -> String {
     s += &format!("loop holonomy metric: {metric:?}\n");
     for (i, l) in loops.iter().enumerate() {
         s += &format!(
-            "loop {i}: k = {} (mod 4: {}), |angle - k pi/2| < pi/4: {}\n",
+            "loop {i}: angle {:.6} rad, k = {} (mod 4: {})\n",
+            l.angle,
             l.k,
-            l.k.rem_euclid(4),
-            (l.angle - f64::from(l.k) * std::f64::consts::FRAC_PI_2).abs() < std::f64::consts::FRAC_PI_4
+            l.k.rem_euclid(4)
         );
     }
     s
