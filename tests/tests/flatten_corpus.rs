@@ -119,8 +119,19 @@ fn flattening_meets_the_required_outcome_on_the_corpus() {
             ),
             _ => {}
         }
+        // Seam rotations: every vertex-ring and generator-loop holonomy equation
+        // is solvable and verified (cross-field's Proposition 2 step).
+        let positions = VertexData::from_vec(c.positions.clone());
+        let geom = discrete_geometry::Geometry::new(&c.mesh, &positions).unwrap();
+        let tc = discrete_geometry::tree_cotree(&c.mesh, geom.edge_lengths());
+        let gens = discrete_geometry::generator_loops(&c.mesh, &tc);
+        let (loops, _) = cone_round::round_loops(&c.mesh, &positions, &r.phi, &gens).unwrap();
+        let loop_k: Vec<i32> = loops.iter().map(|l| l.k).collect();
+        let seams = cross_field::seam_rotations(&c.mesh, &tc, &gens, &r.cones, &loop_k)
+            .unwrap_or_else(|e| panic!("{name}: seam rotations: {e}"));
+        let n_seams = c.mesh.edges().filter(|&e| seams.seams[e]).count();
         eprintln!(
-            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding",
+            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding; {n_seams} seam edges",
             r.cones.len()
         );
         ran.push(name.to_string());

@@ -47,6 +47,8 @@ const ALLOWED: &[(&str, &str)] = &[
     ("cone-round", "mesh-io"),
     ("cone-round", "discrete-geometry"),
     ("cone-round", "cone-flatten"),
+    ("cross-field", "incflat-mesh"),
+    ("cross-field", "discrete-geometry"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];
