@@ -130,9 +130,19 @@ fn flattening_meets_the_required_outcome_on_the_corpus() {
         let seams = cross_field::seam_rotations(&c.mesh, &tc, &gens, &r.cones, &loop_k)
             .unwrap_or_else(|e| panic!("{name}: seam rotations: {e}"));
         let n_seams = c.mesh.edges().filter(|&e| seams.seams[e]).count();
+        // The cross-field of eq. 10 with those seams: consistent transport
+        // representatives exist and the field is finite.
+        let field = cross_field::cross_field(&c.mesh, &positions, &tc, &gens, &seams, &r.cones, &loop_k)
+            .unwrap_or_else(|e| panic!("{name}: cross-field: {e}"));
+        assert!(
+            field.theta.iter().all(|t| t.is_finite()) && field.energy.is_finite(),
+            "{name}"
+        );
         eprintln!(
-            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding; {n_seams} seam edges",
-            r.cones.len()
+            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding; {n_seams} seam edges; cross-field energy {:.3} ({:.2e} per edge)",
+            r.cones.len(),
+            field.energy,
+            field.energy / c.mesh.n_edges() as f64
         );
         ran.push(name.to_string());
     }

@@ -1,7 +1,9 @@
 //! `cross-field`: seam rotations from the rounded holonomies (paper section 3,
-//! Proposition 2). The cross-field solve (eq. 10-11) and the stage binary come
-//! next (issue 5); this crate so far holds the seam rotations.
+//! Proposition 2) and the smooth cross-field that starts ARAP (section 6.2,
+//! eq. 10). The stage binary and its artifact come next (issue 5).
 
+pub mod field;
 pub mod seams;
 
+pub use field::{cross_field, transport_angles, CrossField, FieldError};
 pub use seams::{seam_rotations, SeamError, SeamRotations};
