@@ -27,10 +27,10 @@ DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round incflat-inspect
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field incflat-inspect
 
 .PHONY: run build test lint fixtures inspect clean-out
-run: $(DIR)/cones.art
+run: $(DIR)/field.art
 	@echo "incflat: artifacts of $(MESH) are in $(DIR)/"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
@@ -60,6 +60,9 @@ $(DIR)/cones.art: $(CONES) $(DIR)/mesh.art $(DIR)/geometry.art config/cone-round
 	$(BIN)/cone-round import --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art \
 		--cones $(CONES) --config config/cone-round.toml --output $@
 endif
+
+$(DIR)/field.art: $(DIR)/mesh.art $(DIR)/geometry.art $(DIR)/cones.art $(BIN)/cross-field
+	$(BIN)/cross-field --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --cones $(DIR)/cones.art --output $@
 
 test:
 	$(CARGO) test --workspace --release --locked

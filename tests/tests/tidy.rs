@@ -49,6 +49,9 @@ const ALLOWED: &[(&str, &str)] = &[
     ("cone-round", "cone-flatten"),
     ("cross-field", "incflat-mesh"),
     ("cross-field", "discrete-geometry"),
+    ("cross-field", "incflat-artifact"),
+    ("cross-field", "incflat-stage"),
+    ("cross-field", "mesh-io"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];

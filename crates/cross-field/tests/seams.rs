@@ -174,3 +174,31 @@ fn rounded_cones_of_the_pipeline_give_consistent_rotations() {
         assert!(m.edges().all(|e| s.seams[e] || s.k[e] == 0), "{file}");
     }
 }
+
+#[test]
+fn seam_chains_cover_every_seam_edge_once() {
+    for file in ["cube.obj", "double_torus.obj", "annulus.obj", "torus.obj"] {
+        let (m, p) = load(file);
+        let g = Geometry::new(&m, &p).unwrap();
+        let cones: Vec<VertexId> = m
+            .vertices()
+            .filter(|&v| !m.is_boundary_vertex(v) && g.vertex_curvatures()[v].abs() > 1e-6)
+            .collect();
+        let tc = tree_cotree(&m, g.edge_lengths());
+        let seams = discrete_geometry::cut_graph(&m, &tc, &cones);
+        let chains = cross_field::seam_chains(&m, &seams, &cones);
+        let mut count = vec![0; m.n_edges()];
+        for c in &chains {
+            assert_eq!(c.vertices.len(), c.edges.len() + 1, "{file}");
+            for (i, &e) in c.edges.iter().enumerate() {
+                count[e.index()] += 1;
+                let [a, b] = m.edge_vertices(e);
+                let (u, w) = (c.vertices[i], c.vertices[i + 1]);
+                assert!((a, b) == (u, w) || (a, b) == (w, u), "{file}: chain is not a path");
+            }
+        }
+        for e in m.edges() {
+            assert_eq!(count[e.index()], usize::from(seams[e]), "{file} {e}");
+        }
+    }
+}

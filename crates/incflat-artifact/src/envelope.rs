@@ -31,6 +31,8 @@ impl Kind {
     pub const CAND: Kind = Kind(*b"CAND");
     /// The rounded cones written by `cone-round`.
     pub const CONE: Kind = Kind(*b"CONE");
+    /// The seam rotations and cross-field written by `cross-field`.
+    pub const XFLD: Kind = Kind(*b"XFLD");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

@@ -24,6 +24,7 @@ pub mod candidates;
 pub mod codec;
 pub mod cones;
 mod envelope;
+pub mod field;
 pub mod geometry;
 pub mod mesh;
 

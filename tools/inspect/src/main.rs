@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use incflat_artifact::{candidates, cones, geometry, hex, mesh, read_envelope, Artifact, Kind, Payload, Summary};
+use incflat_artifact::{
+    candidates, cones, field, geometry, hex, mesh, read_envelope, Artifact, Kind, Payload, Summary,
+};
 use incflat_stage::StageError;
 use serde_json::{json, Value};
 
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
             Kind::GEOM => summarize::<geometry::Geometry>(&bytes)?,
             Kind::CAND => summarize::<candidates::Candidates>(&bytes)?,
             Kind::CONE => summarize::<cones::Cones>(&bytes)?,
+            Kind::XFLD => summarize::<field::Field>(&bytes)?,
             _ => vec![("note".into(), json!("payload kind unknown to this build; header only"))],
         };
         let p = &env.provenance;
