@@ -6,7 +6,9 @@
 
 use std::path::PathBuf;
 
-use incflat_artifact::{candidates::Candidates, codec, cones::Cones, decode, geometry::Geometry, mesh::Mesh, Payload};
+use incflat_artifact::{
+    candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, mesh::Mesh, Payload,
+};
 
 fn golden(name: &str) -> Vec<u8> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -56,4 +58,12 @@ fn v1_artifacts_still_decode() {
     assert!(k.cones.iter().all(|c| c.k == 1));
     assert_eq!(k.components[0].sum_k, 8);
     decode::<Cones>(&k_bytes).unwrap().check_mesh(&digest).unwrap();
+
+    let f_bytes = golden("cube.field.art");
+    let f: Field = payload_round_trips(&f_bytes);
+    assert_eq!(f.seam_edges.len(), f.seam_k.len());
+    assert!(!f.seam_edges.is_empty());
+    assert_eq!(f.theta.len(), 192);
+    assert!(f.energy < 1e-18, "the cube's edge-aligned cross-field has zero energy");
+    decode::<Field>(&f_bytes).unwrap().check_mesh(&digest).unwrap();
 }
