@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use crate::config::FlattenConfig;
 use crate::problem::LocalProblem;
-use crate::solver::{ConstrainedSolver, SolverKind, SolverOptions};
+use crate::solver::ConstrainedSolver;
 use crate::{FlattenError, StepRecord};
 
 /// The outcome on one component, in local numbering.
@@ -82,8 +82,7 @@ impl State<'_> {
             .map_err(|source| FlattenError::Solve { component, source })?;
         self.phi = sol.phi;
         self.last = sol.stats;
-        let lphi = self.p.apply_laplacian(&self.phi);
-        self.kappa = self.p.curvature.iter().zip(&lphi).map(|(k, l)| k + l).collect();
+        self.kappa = self.p.curvature_of(&self.phi);
         self.n_solves += 1;
         Ok(t.elapsed().as_secs_f64())
     }
@@ -116,20 +115,9 @@ pub(crate) fn flatten_component(
     progress: &mut dyn FnMut(&StepRecord),
 ) -> Result<ComponentOutcome, FlattenError> {
     let n = p.n();
-    let kind = match cfg.solver {
-        crate::SolverChoice::Incremental => SolverKind::Incremental,
-        crate::SolverChoice::Naive => SolverKind::Naive,
-    };
-    let solver = ConstrainedSolver::new(
-        &p.laplacian,
-        &p.areas,
-        &p.interior,
-        SolverOptions {
-            kind,
-            ..Default::default()
-        },
-    )
-    .map_err(|source| FlattenError::Solve { component, source })?;
+    let solver = p
+        .solver(cfg.solver)
+        .map_err(|source| FlattenError::Solve { component, source })?;
     let mut s = State {
         p,
         solver,

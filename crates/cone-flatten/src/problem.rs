@@ -3,6 +3,8 @@
 //! flags and vertex adjacency.
 
 use faer::sparse::{SparseColMat, Triplet};
+
+use crate::solver::{ConstrainedSolver, SolveError, SolverKind, SolverOptions};
 use incflat_mesh::{EdgeData, Idx, ManifoldMesh, VertexData, VertexId};
 
 /// A component's data in local numbering (`0..n`, in increasing global id).
@@ -31,6 +33,29 @@ impl LocalProblem {
     /// Neighbours of local vertex `i`.
     pub fn neighbors(&self, i: usize) -> &[usize] {
         &self.adj[self.adj_ptr[i]..self.adj_ptr[i + 1]]
+    }
+
+    /// The constrained solver for this problem.
+    pub fn solver(&self, choice: crate::SolverChoice) -> Result<ConstrainedSolver, SolveError> {
+        let kind = match choice {
+            crate::SolverChoice::Incremental => SolverKind::Incremental,
+            crate::SolverChoice::Naive => SolverKind::Naive,
+        };
+        ConstrainedSolver::new(
+            &self.laplacian,
+            &self.areas,
+            &self.interior,
+            SolverOptions {
+                kind,
+                ..Default::default()
+            },
+        )
+    }
+
+    /// The linearized curvature `K + L phi` of the scaled metric.
+    pub fn curvature_of(&self, phi: &[f64]) -> Vec<f64> {
+        let l = self.apply_laplacian(phi);
+        self.curvature.iter().zip(&l).map(|(k, x)| k + x).collect()
     }
 
     /// `(L x)_i` for all `i`.

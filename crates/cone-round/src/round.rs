@@ -24,7 +24,7 @@
 use std::f64::consts::FRAC_PI_2;
 
 use cone_flatten::problem::{local_problems, LocalProblem};
-use cone_flatten::solver::{ConstrainedSolver, SolveError, SolverKind, SolverOptions};
+use cone_flatten::solver::{ConstrainedSolver, SolveError};
 use cone_flatten::SolverChoice;
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
@@ -133,21 +133,29 @@ pub struct RoundedCones {
     pub components: Vec<ComponentCones>,
 }
 
-fn solver_for(p: &LocalProblem, choice: SolverChoice, component: u32) -> Result<ConstrainedSolver, RoundError> {
-    let kind = match choice {
-        SolverChoice::Incremental => SolverKind::Incremental,
-        SolverChoice::Naive => SolverKind::Naive,
+/// One solve of the rounding loop: builds the component's solver on first use
+/// and returns the new `phi` and curvature `K + L phi`.
+fn solve_step(
+    p: &LocalProblem,
+    choice: SolverChoice,
+    component: u32,
+    solver: &mut Option<ConstrainedSolver>,
+    constrained: &[bool],
+    rhs: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), RoundError> {
+    let s = match solver {
+        Some(s) => s,
+        None => solver.insert(
+            p.solver(choice)
+                .map_err(|source| RoundError::Solve { component, source })?,
+        ),
     };
-    ConstrainedSolver::new(
-        &p.laplacian,
-        &p.areas,
-        &p.interior,
-        SolverOptions {
-            kind,
-            ..Default::default()
-        },
-    )
-    .map_err(|source| RoundError::Solve { component, source })
+    let phi = s
+        .solve(constrained, rhs)
+        .map_err(|source| RoundError::Solve { component, source })?
+        .phi;
+    let kappa = p.curvature_of(&phi);
+    Ok((phi, kappa))
 }
 
 fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
@@ -226,10 +234,7 @@ pub fn round_candidates(
         let mut constrained: Vec<bool> = (0..n).map(|i| p.interior[i] && !is_cand[p.global[i].index()]).collect();
         let mut rhs: Vec<f64> = p.curvature.iter().map(|k| -k).collect();
         let mut lphi: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
-        let mut kappa: Vec<f64> = {
-            let l = p.apply_laplacian(&lphi);
-            p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect()
-        };
+        let mut kappa: Vec<f64> = p.curvature_of(&lphi);
         let mut remaining: Vec<usize> = (0..n).filter(|&i| is_cand[p.global[i].index()]).collect();
         let mut solver: Option<ConstrainedSolver> = None;
         let mut sum_k = 0i64;
@@ -265,17 +270,7 @@ pub fn round_candidates(
             } else {
                 constrained[i] = true;
                 rhs[i] = f64::from(k) * FRAC_PI_2 - p.curvature[i];
-                let s = match &mut solver {
-                    Some(s) => s,
-                    None => solver.insert(solver_for(p, cfg.solver, comp)?),
-                };
-                let sol = s.solve(&constrained, &rhs).map_err(|source| RoundError::Solve {
-                    component: comp,
-                    source,
-                })?;
-                lphi = sol.phi;
-                let l = p.apply_laplacian(&lphi);
-                kappa = p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect();
+                (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
             }
             order.push(RoundStep {
                 vertex: v,
@@ -325,17 +320,7 @@ pub fn round_candidates(
                         rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
                     }
                 }
-                let s = match &mut solver {
-                    Some(s) => s,
-                    None => solver.insert(solver_for(p, cfg.solver, comp)?),
-                };
-                let sol = s.solve(&constrained, &rhs).map_err(|source| RoundError::Solve {
-                    component: comp,
-                    source,
-                })?;
-                lphi = sol.phi;
-                let l = p.apply_laplacian(&lphi);
-                kappa = p.curvature.iter().zip(&l).map(|(k, x)| k + x).collect();
+                (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
                 order.push(RoundStep {
                     vertex: p.global[w],
                     curvature: before_w,
@@ -433,13 +418,7 @@ pub fn metric_for_cones(
             .map(|i| f64::from(k_of[p.global[i].index()]) * FRAC_PI_2 - p.curvature[i])
             .collect();
         let lphi = if constrained.iter().any(|&b| b) {
-            let mut s = solver_for(p, cfg.solver, c as u32)?;
-            s.solve(&constrained, &rhs)
-                .map_err(|source| RoundError::Solve {
-                    component: c as u32,
-                    source,
-                })?
-                .phi
+            solve_step(p, cfg.solver, c as u32, &mut None, &constrained, &rhs)?.0
         } else {
             vec![0.0; n]
         };

@@ -12,25 +12,15 @@ use incflat_mesh::VertexData;
 /// MESH, GEOM and CAND artifacts of a fixture, through the libraries.
 fn inputs(fixture: &str, dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
-    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
-    let source = incflat_artifact::mesh::v1::Source {
-        file_name: fixture.into(),
-        format: "obj".into(),
-        digest: read.digest,
-        n_input_vertices: read.raw.positions.len() as u64,
-        n_input_polygons: read.raw.polygons.len() as u64,
-    };
-    let mesh_payload = mesh_io::to_artifact(&c, source);
+    let (c, mesh_payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let digest = incflat_artifact::payload_digest(&mesh_payload).unwrap();
     let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], digest, vec![]);
     let m = dir.join("mesh.art");
     incflat_artifact::write_artifact(&m, &prov, &mesh_payload).unwrap();
     let positions = VertexData::from_vec(c.positions.clone());
-    let geom = discrete_geometry::Geometry::new(&c.mesh, &positions).unwrap();
-    let tc = discrete_geometry::tree_cotree(&c.mesh, geom.edge_lengths());
-    let gens = discrete_geometry::generator_loops(&c.mesh, &tc);
+    let (geom_payload, _) = discrete_geometry::artifact::compute(&c.mesh, &positions).unwrap();
     let g = dir.join("geometry.art");
-    incflat_artifact::write_artifact(&g, &prov, &discrete_geometry::artifact::to_payload(&geom, &tc, &gens)).unwrap();
+    incflat_artifact::write_artifact(&g, &prov, &geom_payload).unwrap();
     let f = cone_flatten::flatten(&c.mesh, &positions, &cone_flatten::FlattenConfig::default()).unwrap();
     let k = dir.join("candidates.art");
     incflat_artifact::write_artifact(&k, &prov, &cone_flatten::artifact::to_payload(&f)).unwrap();
@@ -46,6 +36,21 @@ fn run(args: &[&std::ffi::OsStr]) -> (i32, String) {
         o.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&o.stderr).into_owned(),
     )
+}
+
+/// `cone-round import` of `cones` for the MESH `m` and GEOM `g`, into `out`.
+fn import(m: &Path, g: &Path, cones: &Path, out: &Path) -> (i32, String) {
+    run(&[
+        "import".as_ref(),
+        "--mesh".as_ref(),
+        m.as_os_str(),
+        "--geometry".as_ref(),
+        g.as_os_str(),
+        "--cones".as_ref(),
+        cones.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ])
 }
 
 #[test]
@@ -66,17 +71,7 @@ fn round_and_import_give_the_same_cones_on_the_cube() {
     ]);
     assert_eq!(code, 0, "{err}");
     let json = incflat_testkit::fixtures_dir().join("../cones/cube.cones.json");
-    let (code, err) = run(&[
-        "import".as_ref(),
-        "--mesh".as_ref(),
-        m.as_os_str(),
-        "--geometry".as_ref(),
-        g.as_os_str(),
-        "--cones".as_ref(),
-        json.as_os_str(),
-        "-o".as_ref(),
-        b.as_os_str(),
-    ]);
+    let (code, err) = import(&m, &g, &json, &b);
     assert_eq!(code, 0, "{err}");
     let (ra, rb) = (read_artifact::<Cones>(&a).unwrap(), read_artifact::<Cones>(&b).unwrap());
     assert_eq!(ra.payload.cones, rb.payload.cones);
@@ -103,34 +98,14 @@ fn bad_cone_files_exit_2_naming_the_line() {
     for (name, text, needle) in cases {
         let f = dir.path().join(name);
         std::fs::write(&f, text).unwrap();
-        let (code, err) = run(&[
-            "import".as_ref(),
-            "--mesh".as_ref(),
-            m.as_os_str(),
-            "--geometry".as_ref(),
-            g.as_os_str(),
-            "--cones".as_ref(),
-            f.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-        ]);
+        let (code, err) = import(&m, &g, &f, &out);
         assert_eq!(code, 2, "{name}: {err}");
         assert!(err.contains(needle), "{name}: {err}");
         assert!(!out.exists(), "{name}: nothing may be written");
     }
     let f = dir.path().join("cones.txt");
     std::fs::write(&f, "0 1\n").unwrap();
-    let (code, err) = run(&[
-        "import".as_ref(),
-        "--mesh".as_ref(),
-        m.as_os_str(),
-        "--geometry".as_ref(),
-        g.as_os_str(),
-        "--cones".as_ref(),
-        f.as_os_str(),
-        "-o".as_ref(),
-        out.as_os_str(),
-    ]);
+    let (code, err) = import(&m, &g, &f, &out);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cannot tell the format"), "{err}");
 }

@@ -12,25 +12,16 @@ use incflat_mesh::{VertexData, VertexId};
 /// MESH, GEOM and CONE artifacts of a fixture (cones: the exact corners).
 fn inputs(fixture: &str, dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
-    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
-    let source = incflat_artifact::mesh::v1::Source {
-        file_name: fixture.into(),
-        format: "obj".into(),
-        digest: read.digest,
-        n_input_vertices: read.raw.positions.len() as u64,
-        n_input_polygons: read.raw.polygons.len() as u64,
-    };
-    let mesh_payload = mesh_io::to_artifact(&c, source);
+    let (c, mesh_payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let digest = incflat_artifact::payload_digest(&mesh_payload).unwrap();
     let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], digest, vec![]);
     let m = dir.join(format!("{fixture}.mesh.art"));
     incflat_artifact::write_artifact(&m, &prov, &mesh_payload).unwrap();
     let positions = VertexData::from_vec(c.positions.clone());
+    let (geom_payload, gens) = discrete_geometry::artifact::compute(&c.mesh, &positions).unwrap();
     let geom = discrete_geometry::Geometry::new(&c.mesh, &positions).unwrap();
-    let tc = discrete_geometry::tree_cotree(&c.mesh, geom.edge_lengths());
-    let gens = discrete_geometry::generator_loops(&c.mesh, &tc);
     let g = dir.join(format!("{fixture}.geom.art"));
-    incflat_artifact::write_artifact(&g, &prov, &discrete_geometry::artifact::to_payload(&geom, &tc, &gens)).unwrap();
+    incflat_artifact::write_artifact(&g, &prov, &geom_payload).unwrap();
     let cones: Vec<(VertexId, i32)> = c
         .mesh
         .vertices()

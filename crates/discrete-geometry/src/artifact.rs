@@ -14,6 +14,18 @@ use crate::Geometry;
 
 const NONE: u32 = u32::MAX;
 
+/// Computes the tree-cotree and generator loops of a mesh and returns its GEOM
+/// payload with the loops (what the `discrete-geometry` binary writes).
+pub fn compute(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+) -> Result<(dto::Geometry, Vec<GeneratorLoop>), crate::GeometryError> {
+    let geom = Geometry::new(mesh, positions)?;
+    let tc = crate::tree_cotree(mesh, geom.edge_lengths());
+    let generators = crate::generator_loops(mesh, &tc);
+    Ok((to_payload(&geom, &tc, &generators), generators))
+}
+
 /// The GEOM payload for a mesh, its geometry and its tree-cotree.
 pub fn to_payload(geom: &Geometry<'_>, tc: &TreeCotree, generators: &[GeneratorLoop]) -> dto::Geometry {
     let mesh = geom.mesh();

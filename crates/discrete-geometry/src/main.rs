@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use discrete_geometry::{artifact, generator_loops, tree_cotree, Geometry, LoopKind};
+use discrete_geometry::{artifact, LoopKind};
 use incflat_artifact::mesh::Mesh;
 use incflat_stage::{note, StageError};
 
@@ -40,10 +40,7 @@ fn main() -> ExitCode {
         let (mesh_art, mesh_input) = incflat_stage::read_input::<Mesh>(&args.mesh, "mesh")?;
         let loaded = mesh_io::from_artifact(&mesh_art.payload)
             .map_err(|e| StageError::input(e).context(format!("loading `{}`", args.mesh.display())))?;
-        let geom = Geometry::new(&loaded.mesh, &loaded.positions).map_err(StageError::input)?;
-        let tc = tree_cotree(&loaded.mesh, geom.edge_lengths());
-        let gens = generator_loops(&loaded.mesh, &tc);
-        let payload = artifact::to_payload(&geom, &tc, &gens);
+        let (payload, gens) = artifact::compute(&loaded.mesh, &loaded.positions).map_err(StageError::input)?;
 
         let mut diagnostics = Vec::new();
         for (i, c) in payload.components.iter().enumerate() {

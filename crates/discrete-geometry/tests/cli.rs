@@ -15,15 +15,7 @@ fn mesh_artifact(fixture: &str, out: &Path) {
     assert!(status.status.success());
     // Build the MESH artifact through the library, as mesh-io's binary does.
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
-    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
-    let source = incflat_artifact::mesh::v1::Source {
-        file_name: fixture.into(),
-        format: "obj".into(),
-        digest: read.digest,
-        n_input_vertices: read.raw.positions.len() as u64,
-        n_input_polygons: read.raw.polygons.len() as u64,
-    };
-    let payload = mesh_io::to_artifact(&c, source);
+    let (_, payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let d = incflat_artifact::payload_digest(&payload).unwrap();
     let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], d, vec![]);
     incflat_artifact::write_artifact(out, &prov, &payload).unwrap();

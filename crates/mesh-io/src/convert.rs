@@ -4,7 +4,8 @@
 use incflat_artifact::mesh::v1 as dto;
 use incflat_mesh::{ManifoldMesh, TopologyError, VertexData};
 
-use crate::clean::Cleaned;
+use crate::clean::{clean, CleanOptions, Cleaned, MeshError};
+use crate::input::ReadFile;
 
 /// The payload of the MESH artifact for a cleaned mesh.
 pub fn to_artifact(c: &Cleaned, source: dto::Source) -> dto::Mesh {
@@ -41,6 +42,22 @@ pub fn to_artifact(c: &Cleaned, source: dto::Source) -> dto::Mesh {
             })
             .collect(),
     }
+}
+
+/// Validates and cleans a file read from disk and builds its MESH payload
+/// (`file_name` is recorded as the source's base name; never pass a path).
+/// This is what `mesh-io import` writes.
+pub fn import(read: &ReadFile, file_name: &str, opts: &CleanOptions) -> Result<(Cleaned, dto::Mesh), MeshError> {
+    let cleaned = clean(&read.raw, opts)?;
+    let source = dto::Source {
+        file_name: file_name.into(),
+        format: read.format.name().into(),
+        digest: read.digest,
+        n_input_vertices: read.raw.positions.len() as u64,
+        n_input_polygons: read.raw.polygons.len() as u64,
+    };
+    let payload = to_artifact(&cleaned, source);
+    Ok((cleaned, payload))
 }
 
 /// A mesh as later stages use it: connectivity plus positions.

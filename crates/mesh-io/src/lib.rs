@@ -16,5 +16,5 @@ pub mod write_glb;
 pub mod write_obj;
 
 pub use clean::{clean, CleanOptions, Cleaned, Finding, MeshError};
-pub use convert::{from_artifact, to_artifact, LoadError, LoadedMesh};
+pub use convert::{from_artifact, import, to_artifact, LoadError, LoadedMesh};
 pub use raw::{InputFormat, RawMesh, ReadError};

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use incflat_artifact::{mesh::v1 as dto, payload_digest, ProvenanceInput};
 use incflat_stage::{base_name, note, StageError};
-use mesh_io::{clean, CleanOptions};
+use mesh_io::CleanOptions;
 
 /// Read, validate and convert triangle meshes.
 ///
@@ -59,16 +59,8 @@ fn import(input: &std::path::Path, output: &std::path::Path, opts: CleanOptions)
             _ => StageError::input(e).context(ctx),
         }
     })?;
-    let cleaned = clean(&read.raw, &opts)
+    let (_, payload) = mesh_io::import(&read, &base_name(input), &opts)
         .map_err(|e| StageError::input(e).context(format!("validating `{}`", input.display())))?;
-    let source = dto::Source {
-        file_name: base_name(input),
-        format: read.format.name().into(),
-        digest: read.digest,
-        n_input_vertices: read.raw.positions.len() as u64,
-        n_input_polygons: read.raw.polygons.len() as u64,
-    };
-    let payload = mesh_io::to_artifact(&cleaned, source);
     let digest = payload_digest(&payload)?;
     let diagnostics = payload
         .findings
