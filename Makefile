@@ -27,11 +27,11 @@ DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field incflat-inspect
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global incflat-inspect
 
 .PHONY: run build test lint fixtures inspect clean-out
-run: $(DIR)/field.art
-	@echo "incflat: artifacts of $(MESH) are in $(DIR)/"
+run: $(DIR)/param.obj $(DIR)/param.glb
+	@echo "incflat: $(MESH) parametrized: $(DIR)/param.obj, $(DIR)/param.glb (artifacts in $(DIR)/)"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -63,6 +63,16 @@ endif
 
 $(DIR)/field.art: $(DIR)/mesh.art $(DIR)/geometry.art $(DIR)/cones.art $(BIN)/cross-field
 	$(BIN)/cross-field --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --cones $(DIR)/cones.art --output $@
+
+$(DIR)/param.art: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/field.art config/arap-global.toml $(BIN)/arap-global
+	$(BIN)/arap-global --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --field $(DIR)/field.art \
+		--config config/arap-global.toml --output $@
+
+$(DIR)/param.obj: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --obj $@
+
+$(DIR)/param.glb: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --glb $@
 
 test:
 	$(CARGO) test --workspace --release --locked

@@ -33,6 +33,8 @@ impl Kind {
     pub const CONE: Kind = Kind(*b"CONE");
     /// The seam rotations and cross-field written by `cross-field`.
     pub const XFLD: Kind = Kind(*b"XFLD");
+    /// The final parametrization written by `arap-global`.
+    pub const PARM: Kind = Kind(*b"PARM");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

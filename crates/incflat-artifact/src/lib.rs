@@ -27,6 +27,7 @@ mod envelope;
 pub mod field;
 pub mod geometry;
 pub mod mesh;
+pub mod param;
 
 pub use envelope::{
     decode, encode, payload_digest, read_artifact, read_envelope, write_artifact, write_atomic, Artifact,

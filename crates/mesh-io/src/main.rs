@@ -1,11 +1,12 @@
 //! The `mesh-io` binary: `mesh-io import` reads a mesh file, validates and
-//! cleans it, prints the report and writes the MESH artifact.
+//! cleans it, prints the report and writes the MESH artifact; `mesh-io export`
+//! writes the final parametrization (MESH + PARM) as OBJ with `vt` and/or GLB.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use incflat_artifact::{mesh::v1 as dto, payload_digest, ProvenanceInput};
+use incflat_artifact::{mesh::v1 as dto, param::Param, payload_digest, ProvenanceInput};
 use incflat_stage::{base_name, note, StageError};
 use mesh_io::CleanOptions;
 
@@ -42,12 +43,31 @@ enum Command {
         #[arg(long)]
         weld: bool,
     },
+    /// Write a parametrized mesh: the MESH artifact's vertices and triangles (the
+    /// input's order) with the PARM artifact's per-corner UVs, as an OBJ with
+    /// `vt` lines and `f v/vt` faces and/or a binary glTF (`TEXCOORD_0`, with
+    /// `v` flipped to `1 - v` as glTF's convention requires).
+    Export {
+        /// The MESH artifact.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// The PARM artifact of the same mesh (arap-global).
+        #[arg(long)]
+        param: PathBuf,
+        /// The OBJ file to write (atomically).
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// The GLB file to write (atomically).
+        #[arg(long)]
+        glb: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     incflat_stage::run(|| match cli.command {
         Command::Import { input, output, weld } => import(&input, &output, CleanOptions { weld }),
+        Command::Export { mesh, param, obj, glb } => export(&mesh, &param, obj.as_deref(), glb.as_deref()),
     })
 }
 
@@ -82,6 +102,62 @@ fn import(input: &std::path::Path, output: &std::path::Path, opts: CleanOptions)
     );
     incflat_stage::write_output(output, &prov, &payload)?;
     note(&report(&payload));
+    Ok(())
+}
+
+fn export(
+    mesh: &std::path::Path,
+    param: &std::path::Path,
+    obj: Option<&std::path::Path>,
+    glb: Option<&std::path::Path>,
+) -> Result<(), StageError> {
+    if obj.is_none() && glb.is_none() {
+        return Err(StageError::input(anyhow::anyhow!(
+            "nothing to write: give --obj and/or --glb"
+        )));
+    }
+    let (m, _) = incflat_stage::read_input::<dto::Mesh>(mesh, "mesh")?;
+    let (p, _) = incflat_stage::read_input_for_mesh::<Param>(param, "param", &m.payload_digest)?;
+    let (m, p) = (&m.payload, &p.payload);
+    let bad = |msg: String| StageError::input(anyhow::anyhow!(msg)).context(format!("`{}`", param.display()));
+    if p.corner_uv.len() != 3 * m.faces.len() {
+        return Err(bad(format!(
+            "{} corner UVs for {} faces",
+            p.corner_uv.len(),
+            m.faces.len()
+        )));
+    }
+    if let Some(c) = p.corner_uv.iter().position(|&w| w as usize >= p.uvs.len()) {
+        return Err(bad(format!(
+            "corner {c} refers to UV {} of {}",
+            p.corner_uv[c],
+            p.uvs.len()
+        )));
+    }
+    if let Some(i) = p.uvs.iter().position(|t| !(t[0].is_finite() && t[1].is_finite())) {
+        return Err(bad(format!("UV {i} is not finite: {:?}", p.uvs[i])));
+    }
+    let face_uvs: Vec<[u32; 3]> = p.corner_uv.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let write = |path: &std::path::Path, bytes: &[u8]| -> Result<(), StageError> {
+        incflat_artifact::write_atomic(path, bytes).map_err(StageError::from)
+    };
+    if let Some(path) = obj {
+        let mt = &p.metrics;
+        let header = format!(
+            "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
+             mean distortion {:.6}, {} flipped",
+            m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
+        );
+        let text = mesh_io::write_obj::obj_with_uvs(&m.positions, &m.faces, &p.uvs, &face_uvs, &header);
+        write(path, text.as_bytes())?;
+        note(&format!("mesh-io: wrote {}", path.display()));
+    }
+    if let Some(path) = glb {
+        let bytes = mesh_io::write_glb::glb_with_uvs(&m.positions, &m.faces, &p.uvs, &face_uvs)
+            .map_err(|e| StageError::input(e).context(format!("writing `{}`", path.display())))?;
+        write(path, &bytes)?;
+        note(&format!("mesh-io: wrote {}", path.display()));
+    }
     Ok(())
 }
 

@@ -1,0 +1,507 @@
+//! Global ARAP on the seamless space (paper section 6.1; Liu et al. 2008).
+//!
+//! # Per-triangle quantities
+//! Face `f = [v0, v1, v2]` is laid out isometrically in its own frame, the
+//! first edge along the real axis: `x0 = 0`, `x1 = |p1 - p0|`, `x2` in the upper
+//! half plane (counter-clockwise). Every real-linear map of the plane is
+//! `z -> alpha z + beta conj(z)`; the Jacobian `J_f` of the map from the frame to
+//! the UVs `u0, u1, u2` solves `u_j - u_0 = alpha e_j + beta conj(e_j)` for the
+//! two edges `e_j = x_j - x_0`. Then `||J||_F^2 = 2 (|alpha|^2 + |beta|^2)`,
+//! `det J = |alpha|^2 - |beta|^2`, the closest rotation is `alpha / |alpha|`, and
+//! the distortion is `min_R ||J - R||_F = sqrt(2 ((|alpha| - 1)^2 + |beta|^2))`.
+//!
+//! # Energy and global step
+//! `E(u, R) = sum_f A_f ||J_f - R_f||_F^2` (eq. 9 summed; the paper's eq. 5 has an
+//! extra 1/2). With `r_f` the rotation as a unit complex number and `cot_c` the
+//! cotangent at the corner opposite edge `(a, b)` of face `f`,
+//! `E = sum_f sum_edges 1/2 cot_c |u_a - u_b - r_f (x_a - x_b)|^2`, a Hermitian
+//! quadratic in the wedge values. On the seamless space `u = P x` the global step
+//! solves `H x = P^H b(R)` with `H = P^H L P`, `L` the cotangent Laplacian of the
+//! cut mesh: `H` does not depend on the rotations and is factorized once.
+//!
+//! # Local step
+//! `r_f = alpha_f / |alpha_f|` (the identity when `alpha_f = 0`). Each step of
+//! the alternation minimizes `E` over one block, so `E(u, R(u))` never increases.
+//!
+//! # Initializations
+//! - *Cross-field* (paper 6.2, eq. 11): `r_f = exp(-i theta_f)`, which maps the
+//!   cross direction at angle `theta_f` from the face's first edge to the `u`
+//!   axis; one global step gives the start (eq. 12).
+//! - *LSCM* (Levy et al. 2002) for comparison: minimizes the conformal energy
+//!   `sum_f 2 A_f |beta_f|^2` on the seamless space with, per component, the
+//!   translation pin and one more vertex fixed at its 3D distance from the pin
+//!   (removing the similarity freedom).
+
+use faer::c64;
+use faer::linalg::solvers::SolveCore;
+use faer::sparse::{SparseColMat, Triplet};
+use faer::{Col, Side};
+
+use incflat_mesh::{ComponentId, FaceData, FaceId, ManifoldMesh, VertexData, VertexId};
+
+use crate::seamless::{SeamlessSpace, Unknown};
+
+/// How ARAP is started.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Init {
+    /// One global step with the cross-field rotations (paper 6.2).
+    CrossField,
+    /// Seamless LSCM.
+    Lscm,
+}
+
+impl Init {
+    /// The name recorded in the artifact.
+    pub fn name(self) -> &'static str {
+        match self {
+            Init::CrossField => "cross-field",
+            Init::Lscm => "lscm",
+        }
+    }
+}
+
+/// Options of the local-global iteration.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ArapConfig {
+    /// Initialization.
+    pub init: Init,
+    /// Stop when `(E_prev - E) / E` falls below this.
+    pub tolerance: f64,
+    /// At most this many local-global iterations.
+    pub max_iterations: u32,
+}
+
+impl Default for ArapConfig {
+    fn default() -> Self {
+        ArapConfig {
+            init: Init::CrossField,
+            tolerance: 1e-5,
+            max_iterations: 300,
+        }
+    }
+}
+
+/// Why ARAP failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ArapError {
+    /// A triangle has (numerically) zero area.
+    #[error("{face} has zero area; ARAP needs non-degenerate triangles")]
+    Degenerate {
+        /// The face.
+        face: FaceId,
+    },
+    /// The configuration is invalid.
+    #[error("invalid ARAP configuration: {0}")]
+    Config(String),
+    /// The factorization failed.
+    #[error("the ARAP system could not be factorized: {0}")]
+    Factorization(String),
+    /// A non-finite value appeared.
+    #[error("the ARAP iteration produced a non-finite value at iteration {iteration}")]
+    NonFinite {
+        /// Iteration (0: initialization).
+        iteration: u32,
+    },
+}
+
+/// One triangle in its own frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    /// Corner positions `x0 = 0, x1 (real), x2`.
+    pub x: [c64; 3],
+    /// Area.
+    pub area: f64,
+    /// `1/2 cot` of the corner opposite edge `(i+1, i+2)`, for corner `i`.
+    pub half_cot: [f64; 3],
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+
+/// The frames of all faces.
+pub fn frames(mesh: &ManifoldMesh, positions: &VertexData<[f64; 3]>) -> Result<FaceData<Frame>, ArapError> {
+    mesh.face_ids()
+        .map(|f| {
+            let [a, b, c] = mesh.face_vertices(f);
+            let (e1, e2) = (sub(positions[b], positions[a]), sub(positions[c], positions[a]));
+            let l1 = dot(e1, e1).sqrt();
+            let n = cross(e1, e2);
+            let twice_area = dot(n, n).sqrt();
+            let ok = l1 > 0.0 && twice_area > 1e-300 && twice_area.is_finite();
+            if !ok {
+                return Err(ArapError::Degenerate { face: f });
+            }
+            let x = [
+                c64::new(0.0, 0.0),
+                c64::new(l1, 0.0),
+                c64::new(dot(e2, e1) / l1, twice_area / l1),
+            ];
+            let mut half_cot = [0.0; 3];
+            for i in 0..3 {
+                let (p, q) = (x[(i + 1) % 3] - x[i], x[(i + 2) % 3] - x[i]);
+                half_cot[i] = 0.5 * (p.re * q.re + p.im * q.im) / twice_area;
+            }
+            Ok(Frame {
+                x,
+                area: 0.5 * twice_area,
+                half_cot,
+            })
+        })
+        .collect()
+}
+
+/// `(alpha, beta)` of the map from the frame to the UVs `u`.
+pub fn jacobian(frame: &Frame, u: [c64; 3]) -> (c64, c64) {
+    let (e1, e2) = (frame.x[1] - frame.x[0], frame.x[2] - frame.x[0]);
+    let (d1, d2) = (u[1] - u[0], u[2] - u[0]);
+    let det = e1 * e2.conj() - e1.conj() * e2;
+    let alpha = (d1 * e2.conj() - d2 * e1.conj()) / det;
+    let beta = (e1 * d2 - e2 * d1) / det;
+    (alpha, beta)
+}
+
+/// `min_R ||J - R||_F` from `(alpha, beta)`.
+pub fn distortion(alpha: c64, beta: c64) -> f64 {
+    (2.0 * ((alpha.norm() - 1.0).powi(2) + beta.norm_sqr())).sqrt()
+}
+
+/// Closest rotation (unit complex number).
+fn closest_rotation(alpha: c64) -> c64 {
+    let n = alpha.norm();
+    if n > 0.0 && n.is_finite() {
+        alpha / n
+    } else {
+        c64::new(1.0, 0.0)
+    }
+}
+
+/// The result of [`solve`].
+#[derive(Clone, Debug)]
+pub struct ArapResult {
+    /// UV per wedge.
+    pub uv: Vec<c64>,
+    /// Energy after the initialization and after each iteration.
+    pub energy_history: Vec<f64>,
+    /// Iterations run.
+    pub iterations: u32,
+    /// Whether the tolerance was reached.
+    pub converged: bool,
+}
+
+fn face_uv(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], f: FaceId) -> [c64; 3] {
+    let cw = space.cut().corner_wedge();
+    let base = 3 * f.index();
+    let _ = mesh;
+    [
+        uv[cw.as_slice()[base] as usize],
+        uv[cw.as_slice()[base + 1] as usize],
+        uv[cw.as_slice()[base + 2] as usize],
+    ]
+}
+
+/// `sum_f A_f min_R ||J_f - R||^2` and the best rotations.
+pub fn energy_and_rotations(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    uv: &[c64],
+) -> (f64, Vec<c64>) {
+    let mut e = 0.0;
+    let rot = mesh
+        .face_ids()
+        .map(|f| {
+            let (a, b) = jacobian(&frames[f], face_uv(mesh, space, uv, f));
+            e += frames[f].area * distortion(a, b).powi(2);
+            closest_rotation(a)
+        })
+        .collect();
+    (e, rot)
+}
+
+/// A Hermitian system factorized once.
+struct System {
+    llt: faer::sparse::linalg::solvers::Llt<usize, c64>,
+    n: usize,
+}
+
+impl System {
+    fn new(n: usize, trip: &[Triplet<usize, usize, c64>]) -> Result<Self, ArapError> {
+        let a = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, trip)
+            .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
+        let llt = a
+            .sp_cholesky(Side::Lower)
+            .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
+        Ok(System { llt, n })
+    }
+
+    fn solve(&self, rhs: &[c64]) -> Vec<c64> {
+        let mut x = Col::<c64>::from_fn(self.n, |i| rhs[i]);
+        self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mat_mut());
+        (0..self.n).map(|i| x[i]).collect()
+    }
+}
+
+/// Adds `w conj(q) q^T` (upper and lower) to the triplets, for `q` the reduced
+/// row of `sum_c g_c u_{w_c}`.
+fn push_outer(trip: &mut Vec<Triplet<usize, usize, c64>>, q: &[(u32, c64)], w: f64) {
+    for &(j, cj) in q {
+        for &(k, ck) in q {
+            trip.push(Triplet::new(j as usize, k as usize, cj.conj() * ck * w));
+        }
+    }
+}
+
+/// Merges reduced rows: `sum_c g_c P_{w_c}`.
+fn combine(space: &SeamlessSpace, terms: &[(usize, c64)], out: &mut Vec<(u32, c64)>) {
+    out.clear();
+    for &(w, g) in terms {
+        for &(j, c) in space.row(w) {
+            out.push((j, g * c));
+        }
+    }
+    out.sort_by_key(|p| p.0);
+    let mut merged: Vec<(u32, c64)> = Vec::with_capacity(out.len());
+    for &(j, c) in out.iter() {
+        match merged.last_mut() {
+            Some((k, d)) if *k == j => *d += c,
+            _ => merged.push((j, c)),
+        }
+    }
+    *out = merged;
+}
+
+/// The right-hand side `P^H b(R)` of the global step.
+fn global_rhs(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, rot: &[c64]) -> Vec<c64> {
+    let cw = space.cut().corner_wedge().as_slice();
+    let mut b = vec![c64::new(0.0, 0.0); space.n_wedges()];
+    for f in mesh.face_ids() {
+        let fr = &frames[f];
+        let r = rot[f.index()];
+        for c in 0..3 {
+            let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+            let beta = r * (fr.x[i] - fr.x[j]) * fr.half_cot[c];
+            b[cw[3 * f.index() + i] as usize] += beta;
+            b[cw[3 * f.index() + j] as usize] -= beta;
+        }
+    }
+    space.project(&b)
+}
+
+fn check_finite(uv: &[c64], iteration: u32) -> Result<(), ArapError> {
+    if uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        Ok(())
+    } else {
+        Err(ArapError::NonFinite { iteration })
+    }
+}
+
+/// Runs the initialization and the local-global iteration.
+///
+/// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`].
+pub fn solve(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    space: &SeamlessSpace,
+    theta: &FaceData<f64>,
+    cfg: &ArapConfig,
+) -> Result<ArapResult, ArapError> {
+    if cfg.tolerance.is_nan() || cfg.tolerance < 0.0 {
+        return Err(ArapError::Config(format!("tolerance {} must be >= 0", cfg.tolerance)));
+    }
+    if theta.len() != mesh.n_faces() {
+        return Err(ArapError::Config(format!(
+            "{} cross-field angles for {} faces",
+            theta.len(),
+            mesh.n_faces()
+        )));
+    }
+    let frames = frames(mesh, positions)?;
+    let n = space.n_unknowns();
+    let cw = space.cut().corner_wedge().as_slice();
+    let mut trip = Vec::with_capacity(12 * mesh.n_faces());
+    let mut q = Vec::new();
+    for f in mesh.face_ids() {
+        let fr = &frames[f];
+        for c in 0..3 {
+            let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+            let terms = [
+                (cw[3 * f.index() + i] as usize, c64::new(1.0, 0.0)),
+                (cw[3 * f.index() + j] as usize, c64::new(-1.0, 0.0)),
+            ];
+            combine(space, &terms, &mut q);
+            push_outer(&mut trip, &q, fr.half_cot[c]);
+        }
+    }
+    let system = System::new(n, &trip)?;
+    drop(trip);
+
+    let mut uv = match cfg.init {
+        Init::CrossField => {
+            let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
+            space.expand(&system.solve(&global_rhs(mesh, space, &frames, &rot)))
+        }
+        Init::Lscm => lscm(mesh, positions, space, &frames)?,
+    };
+    check_finite(&uv, 0)?;
+    let (mut energy, mut rot) = energy_and_rotations(mesh, space, &frames, &uv);
+    let mut history = vec![energy];
+    let mut converged = false;
+    let mut iterations = 0;
+    while iterations < cfg.max_iterations {
+        iterations += 1;
+        uv = space.expand(&system.solve(&global_rhs(mesh, space, &frames, &rot)));
+        check_finite(&uv, iterations)?;
+        let (e, r) = energy_and_rotations(mesh, space, &frames, &uv);
+        let change = (energy - e) / e.max(f64::MIN_POSITIVE);
+        energy = e;
+        rot = r;
+        history.push(e);
+        if change.abs() < cfg.tolerance || e == 0.0 {
+            converged = true;
+            break;
+        }
+    }
+    Ok(ArapResult {
+        uv,
+        energy_history: history,
+        iterations,
+        converged,
+    })
+}
+
+/// The first entry of an energy history within `frac` (relative) of its last
+/// entry: the iterations needed to get that close to the final energy.
+pub fn iterations_within(history: &[f64], frac: f64) -> usize {
+    let last = history.last().copied().unwrap_or(0.0);
+    history
+        .iter()
+        .position(|&e| e <= last * (1.0 + frac))
+        .unwrap_or(history.len().saturating_sub(1))
+}
+
+/// Seamless LSCM (see the module docs).
+fn lscm(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+) -> Result<Vec<c64>, ArapError> {
+    let n = space.n_unknowns();
+    // Per component, fix the vertex unknown farthest from the pin at that distance.
+    let mut value: Vec<Option<c64>> = vec![None; n];
+    let pin_pos: Vec<Option<[f64; 3]>> = space
+        .pins()
+        .iter()
+        .map(|p| match p {
+            Unknown::Vertex(v) => Some(positions[*v]),
+            Unknown::Translation(_) => None,
+        })
+        .collect();
+    let mut best: Vec<Option<(f64, usize)>> = vec![None; mesh.n_components()];
+    for (j, u) in space.unknowns().iter().enumerate() {
+        if let Unknown::Vertex(v) = *u {
+            let comp = mesh.vertex_component(v).index();
+            let d = pin_pos
+                .get(comp)
+                .copied()
+                .flatten()
+                .map(|p| dot(sub(positions[v], p), sub(positions[v], p)).sqrt())
+                .unwrap_or(1.0);
+            if best[comp].is_none_or(|(bd, _)| d > bd) {
+                best[comp] = Some((d, j));
+            }
+        }
+    }
+    for (d, j) in best.into_iter().flatten() {
+        value[j] = Some(c64::new(d, 0.0));
+    }
+    // Reduced indices of the remaining unknowns.
+    let mut idx = vec![usize::MAX; n];
+    let mut m = 0;
+    for j in 0..n {
+        if value[j].is_none() {
+            idx[j] = m;
+            m += 1;
+        }
+    }
+    let cw = space.cut().corner_wedge().as_slice();
+    let mut trip = Vec::new();
+    let mut rhs = vec![c64::new(0.0, 0.0); m];
+    let mut q = Vec::new();
+    for f in mesh.face_ids() {
+        let fr = &frames[f];
+        let (e1, e2) = (fr.x[1] - fr.x[0], fr.x[2] - fr.x[0]);
+        let det = e1 * e2.conj() - e1.conj() * e2;
+        // beta = ((e2 - e1) u0 - e2 u1 + e1 u2) / det.
+        let g = [(e2 - e1) / det, -e2 / det, e1 / det];
+        let terms: Vec<(usize, c64)> = (0..3).map(|c| (cw[3 * f.index() + c] as usize, g[c])).collect();
+        combine(space, &terms, &mut q);
+        let w = 2.0 * fr.area;
+        for &(j, cj) in &q {
+            if value[j as usize].is_some() {
+                continue;
+            }
+            for &(k, ck) in &q {
+                let h = cj.conj() * ck * w;
+                match value[k as usize] {
+                    Some(val) => rhs[idx[j as usize]] -= h * val,
+                    None => trip.push(Triplet::new(idx[j as usize], idx[k as usize], h)),
+                }
+            }
+        }
+    }
+    let x = if m > 0 {
+        System::new(m, &trip)?.solve(&rhs)
+    } else {
+        Vec::new()
+    };
+    let full: Vec<c64> = (0..n).map(|j| value[j].unwrap_or_else(|| x[idx[j]])).collect();
+    Ok(space.expand(&full))
+}
+
+/// Places the components side by side along `u` (in component order, bottoms
+/// aligned, a gap of 5% of the widest component between them). Translating a
+/// whole component keeps it seamless.
+pub fn layout_components(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &mut [c64]) {
+    let nc = mesh.n_components();
+    if nc <= 1 {
+        return;
+    }
+    let comp_of_wedge: Vec<ComponentId> = space
+        .cut()
+        .wedge_vertex()
+        .iter()
+        .map(|&v: &VertexId| mesh.vertex_component(v))
+        .collect();
+    let mut lo = vec![c64::new(f64::INFINITY, f64::INFINITY); nc];
+    let mut hi = vec![c64::new(f64::NEG_INFINITY, f64::NEG_INFINITY); nc];
+    for (w, z) in uv.iter().enumerate() {
+        let c = comp_of_wedge[w].index();
+        lo[c] = c64::new(lo[c].re.min(z.re), lo[c].im.min(z.im));
+        hi[c] = c64::new(hi[c].re.max(z.re), hi[c].im.max(z.im));
+    }
+    let widest = (0..nc).map(|c| (hi[c] - lo[c]).re).fold(0.0, f64::max);
+    let gap = 0.05 * widest;
+    let mut x = 0.0;
+    let mut shift = vec![c64::new(0.0, 0.0); nc];
+    for c in 0..nc {
+        shift[c] = c64::new(x - lo[c].re, -lo[c].im);
+        x += (hi[c] - lo[c]).re + gap;
+    }
+    for (w, z) in uv.iter_mut().enumerate() {
+        *z += shift[comp_of_wedge[w].index()];
+    }
+}

@@ -1,0 +1,71 @@
+//! `arap-global`: the final seamless parametrization (paper section 6).
+//!
+//! [`seamless`] reduces the per-wedge UVs of the cut mesh to a space in which
+//! every seam constraint holds exactly; [`arap`] runs the cross-field (or LSCM)
+//! initialization and the local-global iteration on it; [`metrics`] measures the
+//! result; [`artifact`] reads the XFLD input and writes the PARM artifact.
+//! [`parametrize`] runs them all.
+
+pub mod arap;
+pub mod artifact;
+pub mod metrics;
+pub mod seamless;
+
+pub use arap::{solve, ArapConfig, ArapError, ArapResult, Init};
+pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
+
+use faer::c64;
+use incflat_artifact::param::v1::Metrics;
+use incflat_mesh::{FaceData, ManifoldMesh, VertexData, VertexId};
+
+/// Why [`parametrize`] failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ParamError {
+    /// The seam data is inconsistent (invalid input).
+    #[error(transparent)]
+    Seams(#[from] SeamlessError),
+    /// The solve failed.
+    #[error(transparent)]
+    Arap(#[from] ArapError),
+}
+
+/// A finished parametrization.
+#[derive(Clone, Debug)]
+pub struct Parametrization {
+    /// The seamless space (cut mesh, unknowns).
+    pub space: SeamlessSpace,
+    /// The iteration's outcome; `uv` laid out (components side by side).
+    pub result: ArapResult,
+    /// Distortion per face.
+    pub distortion: Vec<f64>,
+    /// Summary figures.
+    pub metrics: Metrics,
+}
+
+/// Builds the seamless space, runs ARAP, lays the components out and measures.
+pub fn parametrize(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    seams: Seams<'_>,
+    theta: &FaceData<f64>,
+    cfg: &ArapConfig,
+) -> Result<Parametrization, ParamError> {
+    let space = SeamlessSpace::new(mesh, seams)?;
+    let mut result = solve(mesh, positions, &space, theta, cfg)?;
+    arap::layout_components(mesh, &space, &mut result.uv);
+    let (distortion, metrics) = metrics::metrics(mesh, positions, &space, seams.k, seams.cones, &result.uv)?;
+    Ok(Parametrization {
+        space,
+        result,
+        distortion,
+        metrics,
+    })
+}
+
+/// UVs as `[u, v]` pairs.
+pub fn uv_pairs(uv: &[c64]) -> Vec<[f64; 2]> {
+    uv.iter().map(|z| [z.re, z.im]).collect()
+}
+
+/// The cone list as `(vertex, k)`.
+pub type ConeList = Vec<(VertexId, i32)>;

@@ -1,0 +1,65 @@
+//! ARAP on fixtures with a known answer: polyhedra that are flat away from
+//! their corners (cube, double-torus slab, annulus) have an exact isometric
+//! seamless unfolding with the corners as cones, which the cross-field start
+//! must find in one global step.
+
+#![allow(clippy::unwrap_used)] // a test: panics are failures
+
+mod common;
+
+use arap_global::{ArapConfig, Init};
+use common::{exact_cones, load, run, setup};
+
+fn check_exact(file: &str, n_cones: usize) {
+    let (m, p) = load(file);
+    let cones = exact_cones(&m, &p);
+    assert_eq!(cones.len(), n_cones, "{file}");
+    let s = setup(&m, &p, cones);
+    let r = run(&m, &p, &s, &ArapConfig::default());
+    let mt = &r.metrics;
+    assert!(mt.max_distortion < 1e-9, "{file}: {mt:?}");
+    assert!(
+        r.result.energy_history[0] < 1e-18,
+        "{file}: the cross-field start is not exact: {:?}",
+        r.result.energy_history
+    );
+    assert!(mt.max_seam_residual < 1e-12, "{file}: {mt:?}");
+    assert!(mt.max_cone_angle_error < 1e-9, "{file}: {mt:?}");
+    assert_eq!(mt.flipped, 0, "{file}");
+    assert!((mt.area_ratio - 1.0).abs() < 1e-9, "{file}: {mt:?}");
+    assert_eq!(mt.n_cones as usize, n_cones);
+}
+
+#[test]
+fn cube_unfolds_isometrically_with_its_eight_cones() {
+    check_exact("cube.obj", 8);
+}
+
+#[test]
+fn double_torus_slab_unfolds_isometrically() {
+    let (m, p) = load("double_torus.obj");
+    let n = exact_cones(&m, &p).len();
+    check_exact("double_torus.obj", n);
+}
+
+#[test]
+fn annulus_unfolds_isometrically() {
+    let (m, p) = load("annulus.obj");
+    let n = exact_cones(&m, &p).len();
+    check_exact("annulus.obj", n);
+}
+
+#[test]
+fn lscm_start_converges_to_the_same_exact_map() {
+    let (m, p) = load("cube.obj");
+    let s = setup(&m, &p, exact_cones(&m, &p));
+    let cfg = ArapConfig {
+        init: Init::Lscm,
+        tolerance: 1e-12,
+        max_iterations: 2000,
+    };
+    let r = run(&m, &p, &s, &cfg);
+    assert!(r.metrics.max_distortion < 1e-4, "{:?}", r.metrics);
+    assert!(r.metrics.max_seam_residual < 1e-12);
+    assert!(r.result.iterations > 1, "LSCM is not already isometric on the cube");
+}
