@@ -4,7 +4,8 @@
 #   make run                      # the default mesh through every stage -> out/<name>/
 #   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
 #   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
-#   make test                     # the whole test suite (what CI runs)
+#   make test                     # the whole test suite (what CI runs): cargo tests + e2e
+#   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make lint                     # rustfmt check and clippy -D warnings
 #   make fixtures                 # regenerate fixtures/meshes from incflat-testkit
 #   make inspect ART=out/x/mesh.art
@@ -76,6 +77,16 @@ $(DIR)/param.glb: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 
 test:
 	$(CARGO) test --workspace --release --locked
+	$(MAKE) --no-print-directory e2e
+
+# End-to-end snapshot of `make run` on three small fixtures, compared with
+# tests/snapshots/pipeline/*.txt; `make e2e-update` rewrites them.
+.PHONY: e2e e2e-update
+e2e: build
+	python3 tools/e2e/pipeline_snapshot.py
+
+e2e-update: build
+	python3 tools/e2e/pipeline_snapshot.py --update
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -4,7 +4,8 @@
 //! 3 pi / 4 at a final threshold below pi, flattened vertices flat, Gauss-Bonnet
 //! conserved, candidates isolated; fandisk and elephant between the paper's cone
 //! count and twice it, both for the candidates and for the cones after rounding
-//! (all with k = +-1).
+//! (all with k = +-1); seam rotations, cross-field and the final ARAP map
+//! (seamless to round-off, cone angles as prescribed, finite).
 //!
 //! Skipped when `../shared/meshes` is missing. Meshes over 150K faces
 //! (igea_268k) run only with `INCFLAT_SLOW_TESTS=1`.
@@ -138,11 +139,53 @@ fn flattening_meets_the_required_outcome_on_the_corpus() {
             field.theta.iter().all(|t| t.is_finite()) && field.energy.is_finite(),
             "{name}"
         );
+        // The final map: exactly seamless, cone angles as prescribed, finite,
+        // with the default ARAP configuration.
+        let cone_v: Vec<_> = r.cones.iter().map(|c| c.0).collect();
+        let chains = cross_field::seam_chains(&c.mesh, &seams.seams, &cone_v);
+        let p = arap_global::parametrize(
+            &c.mesh,
+            &positions,
+            arap_global::Seams {
+                seams: &seams.seams,
+                k: &seams.k,
+                chains: &chains,
+                cones: &r.cones,
+            },
+            &field.theta,
+            &arap_global::ArapConfig::default(),
+        )
+        .unwrap_or_else(|e| panic!("{name}: arap-global: {e}"));
+        let mt = &p.metrics;
+        assert!(
+            mt.max_seam_residual < 1e-10,
+            "{name}: seam residual {:e}",
+            mt.max_seam_residual
+        );
+        // Cone angles hold modulo 2 pi to round-off (the seams impose them);
+        // folded cone fans (angle off by 2 pi) are counted and reported.
+        assert!(
+            mt.max_cone_angle_error < 1e-8,
+            "{name}: cone angle error {:e}",
+            mt.max_cone_angle_error
+        );
+        assert!(
+            mt.mean_distortion.is_finite() && mt.mean_distortion < 0.35,
+            "{name}: {mt:?}"
+        );
+        assert!(
+            p.result.uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
+            "{name}"
+        );
         eprintln!(
-            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding; {n_seams} seam edges; cross-field energy {:.3} ({:.2e} per edge)",
+            "{name}: {n} candidates, max |curvature| {max:.4}; {} cones after rounding; {n_seams} seam edges; cross-field energy {:.3} ({:.2e} per edge); ARAP {} iterations, distortion mean {:.4}, {} flipped, {} folded cones",
             r.cones.len(),
             field.energy,
-            field.energy / c.mesh.n_edges() as f64
+            field.energy / c.mesh.n_edges() as f64,
+            p.result.iterations,
+            mt.mean_distortion,
+            mt.flipped,
+            mt.folded_cones
         );
         ran.push(name.to_string());
     }

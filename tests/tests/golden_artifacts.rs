@@ -7,7 +7,8 @@
 use std::path::PathBuf;
 
 use incflat_artifact::{
-    candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, mesh::Mesh, Payload,
+    candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, mesh::Mesh, param::Param,
+    Payload,
 };
 
 fn golden(name: &str) -> Vec<u8> {
@@ -66,4 +67,13 @@ fn v1_artifacts_still_decode() {
     assert_eq!(f.theta.len(), 192);
     assert!(f.energy < 1e-18, "the cube's edge-aligned cross-field has zero energy");
     decode::<Field>(&f_bytes).unwrap().check_mesh(&digest).unwrap();
+
+    let p_bytes = golden("cube.param.art");
+    let p: Param = payload_round_trips(&p_bytes);
+    assert_eq!(p.corner_uv.len(), 3 * 192);
+    assert!(p.corner_uv.iter().all(|&w| (w as usize) < p.uvs.len()));
+    assert_eq!(p.init, "cross-field");
+    assert_eq!(p.metrics.n_cones, 8);
+    assert!(p.metrics.max_distortion < 1e-9, "the cube unfolds isometrically");
+    decode::<Param>(&p_bytes).unwrap().check_mesh(&digest).unwrap();
 }

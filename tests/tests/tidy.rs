@@ -52,6 +52,12 @@ const ALLOWED: &[(&str, &str)] = &[
     ("cross-field", "incflat-artifact"),
     ("cross-field", "incflat-stage"),
     ("cross-field", "mesh-io"),
+    ("arap-global", "incflat-mesh"),
+    ("arap-global", "discrete-geometry"),
+    ("arap-global", "incflat-artifact"),
+    ("arap-global", "incflat-stage"),
+    ("arap-global", "mesh-io"),
+    ("arap-global", "cross-field"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];

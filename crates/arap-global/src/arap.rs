@@ -21,7 +21,10 @@
 //!
 //! # Local step
 //! `r_f = alpha_f / |alpha_f|` (the identity when `alpha_f = 0`). Each step of
-//! the alternation minimizes `E` over one block, so `E(u, R(u))` never increases.
+//! the alternation minimizes `E` over one block, so `E(u, R(u))` never increases
+//! (up to round-off). The iteration stops when the relative decrease falls
+//! below the tolerance, or when `E <= 1e-20 * area` (an exact isometry up to
+//! round-off, where relative changes are noise).
 //!
 //! # Initializations
 //! - *Cross-field* (paper 6.2, eq. 11): `r_f = exp(-i theta_f)`, which maps the
@@ -69,8 +72,12 @@ pub struct ArapConfig {
     pub init: Init,
     /// Stop when `(E_prev - E) / E` falls below this.
     pub tolerance: f64,
-    /// At most this many local-global iterations.
+    /// At most this many local-global iterations (also per repair round).
     pub max_iterations: u32,
+    /// Rounds of flip repair after convergence (0: none).
+    pub flip_repair_rounds: u32,
+    /// Factor applied to the weight of a flipped face in each repair round.
+    pub flip_weight: f64,
 }
 
 impl Default for ArapConfig {
@@ -79,6 +86,8 @@ impl Default for ArapConfig {
             init: Init::CrossField,
             tolerance: 1e-5,
             max_iterations: 300,
+            flip_repair_rounds: 0,
+            flip_weight: 10.0,
         }
     }
 }
@@ -188,6 +197,20 @@ fn closest_rotation(alpha: c64) -> c64 {
     }
 }
 
+/// One round of flip repair: the flipped faces' weights are multiplied by
+/// `flip_weight` and the local-global iteration reruns.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RepairRound {
+    /// Flipped faces before the round.
+    pub flipped_before: usize,
+    /// Iterations of the round.
+    pub iterations: u32,
+    /// Flipped faces after it.
+    pub flipped_after: usize,
+    /// Unweighted ARAP energy after it.
+    pub energy_after: f64,
+}
+
 /// The result of [`solve`].
 #[derive(Clone, Debug)]
 pub struct ArapResult {
@@ -199,6 +222,8 @@ pub struct ArapResult {
     pub iterations: u32,
     /// Whether the tolerance was reached.
     pub converged: bool,
+    /// Flip repair rounds after the main iteration.
+    pub repair: Vec<RepairRound>,
 }
 
 fn face_uv(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], f: FaceId) -> [c64; 3] {
@@ -283,13 +308,19 @@ fn combine(space: &SeamlessSpace, terms: &[(usize, c64)], out: &mut Vec<(u32, c6
     *out = merged;
 }
 
-/// The right-hand side `P^H b(R)` of the global step.
-fn global_rhs(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, rot: &[c64]) -> Vec<c64> {
+/// The right-hand side `P^H b(R)` of the global step, faces weighted by `weight`.
+fn global_rhs(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    weight: &[f64],
+    rot: &[c64],
+) -> Vec<c64> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut b = vec![c64::new(0.0, 0.0); space.n_wedges()];
     for f in mesh.face_ids() {
         let fr = &frames[f];
-        let r = rot[f.index()];
+        let r = rot[f.index()] * weight[f.index()];
         for c in 0..3 {
             let (i, j) = ((c + 1) % 3, (c + 2) % 3);
             let beta = r * (fr.x[i] - fr.x[j]) * fr.half_cot[c];
@@ -300,36 +331,13 @@ fn global_rhs(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Fram
     space.project(&b)
 }
 
-fn check_finite(uv: &[c64], iteration: u32) -> Result<(), ArapError> {
-    if uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-        Ok(())
-    } else {
-        Err(ArapError::NonFinite { iteration })
-    }
-}
-
-/// Runs the initialization and the local-global iteration.
-///
-/// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`].
-pub fn solve(
+/// `H = P^H L_w P`, the global step's matrix with face weights, factorized.
+fn global_system(
     mesh: &ManifoldMesh,
-    positions: &VertexData<[f64; 3]>,
     space: &SeamlessSpace,
-    theta: &FaceData<f64>,
-    cfg: &ArapConfig,
-) -> Result<ArapResult, ArapError> {
-    if cfg.tolerance.is_nan() || cfg.tolerance < 0.0 {
-        return Err(ArapError::Config(format!("tolerance {} must be >= 0", cfg.tolerance)));
-    }
-    if theta.len() != mesh.n_faces() {
-        return Err(ArapError::Config(format!(
-            "{} cross-field angles for {} faces",
-            theta.len(),
-            mesh.n_faces()
-        )));
-    }
-    let frames = frames(mesh, positions)?;
-    let n = space.n_unknowns();
+    frames: &FaceData<Frame>,
+    weight: &[f64],
+) -> Result<System, ArapError> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut trip = Vec::with_capacity(12 * mesh.n_faces());
     let mut q = Vec::new();
@@ -342,36 +350,264 @@ pub fn solve(
                 (cw[3 * f.index() + j] as usize, c64::new(-1.0, 0.0)),
             ];
             combine(space, &terms, &mut q);
-            push_outer(&mut trip, &q, fr.half_cot[c]);
+            push_outer(&mut trip, &q, fr.half_cot[c] * weight[f.index()]);
         }
     }
-    let system = System::new(n, &trip)?;
-    drop(trip);
+    System::new(space.n_unknowns(), &trip)
+}
 
-    let mut uv = match cfg.init {
-        Init::CrossField => {
-            let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
-            space.expand(&system.solve(&global_rhs(mesh, space, &frames, &rot)))
-        }
-        Init::Lscm => lscm(mesh, positions, space, &frames)?,
+fn check_finite(uv: &[c64], iteration: u32) -> Result<(), ArapError> {
+    if uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+        Ok(())
+    } else {
+        Err(ArapError::NonFinite { iteration })
+    }
+}
+
+/// Faces with `det J <= 0`.
+fn flipped_faces(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, uv: &[c64]) -> Vec<FaceId> {
+    mesh.face_ids()
+        .filter(|&f| {
+            let (a, b) = jacobian(&frames[f], face_uv(mesh, space, uv, f));
+            let det = a.norm_sqr() - b.norm_sqr();
+            det.is_nan() || det <= 0.0
+        })
+        .collect()
+}
+
+/// Local-global iterations from `uv` until the relative decrease of the
+/// (weighted) energy falls below the tolerance; pushes the unweighted energy
+/// after every iteration. Returns (iterations, converged).
+fn iterate(
+    ctx: &Ctx<'_>,
+    system: &System,
+    weight: &[f64],
+    uv: &mut Vec<c64>,
+    history: &mut Vec<f64>,
+    max_iterations: u32,
+    first_iteration: u32,
+) -> Result<(u32, bool), ArapError> {
+    let weighted = |uv: &[c64]| -> (f64, f64, Vec<c64>) {
+        let mut e = 0.0;
+        let mut ew = 0.0;
+        let rot = ctx
+            .mesh
+            .face_ids()
+            .map(|f| {
+                let (a, b) = jacobian(&ctx.frames[f], face_uv(ctx.mesh, ctx.space, uv, f));
+                let d2 = ctx.frames[f].area * distortion(a, b).powi(2);
+                e += d2;
+                ew += weight[f.index()] * d2;
+                closest_rotation(a)
+            })
+            .collect();
+        (e, ew, rot)
     };
-    check_finite(&uv, 0)?;
-    let (mut energy, mut rot) = energy_and_rotations(mesh, space, &frames, &uv);
-    let mut history = vec![energy];
-    let mut converged = false;
+    let (_, mut energy_w, mut rot) = weighted(uv);
     let mut iterations = 0;
-    while iterations < cfg.max_iterations {
+    while iterations < max_iterations {
         iterations += 1;
-        uv = space.expand(&system.solve(&global_rhs(mesh, space, &frames, &rot)));
-        check_finite(&uv, iterations)?;
-        let (e, r) = energy_and_rotations(mesh, space, &frames, &uv);
+        *uv = ctx
+            .space
+            .expand(&system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, weight, &rot)));
+        check_finite(uv, first_iteration + iterations)?;
+        let (e, ew, r) = weighted(uv);
+        let change = (energy_w - ew) / ew.max(f64::MIN_POSITIVE);
+        energy_w = ew;
+        rot = r;
+        history.push(e);
+        // Relative decrease below the tolerance, or an energy at round-off level
+        // (mean squared distortion 1e-20: the map is exactly isometric).
+        if change.abs() < ctx.cfg.tolerance || e <= 1e-20 * ctx.total_area {
+            return Ok((iterations, true));
+        }
+    }
+    Ok((iterations, false))
+}
+
+/// The largest step `a` in `(0, 1]` along `du` from `uv` that keeps every
+/// triangle's signed UV area positive, times 0.8 (1 if no triangle would invert).
+fn max_injective_step(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], du: &[c64]) -> f64 {
+    let mut step: f64 = 1.0;
+    for f in mesh.face_ids() {
+        let u = face_uv(mesh, space, uv, f);
+        let d = face_uv(mesh, space, du, f);
+        let (e1, e2) = (u[1] - u[0], u[2] - u[0]);
+        let (d1, d2) = (d[1] - d[0], d[2] - d[0]);
+        // 2 * area(a) = c0 + c1 a + c2 a^2.
+        let c0 = (e1.conj() * e2).im;
+        let c1 = (e1.conj() * d2 + d1.conj() * e2).im;
+        let c2 = (d1.conj() * d2).im;
+        if c0 <= 0.0 {
+            continue; // already inverted: not this search's business
+        }
+        // Smallest positive root of c2 a^2 + c1 a + c0.
+        let root = if c2.abs() < 1e-300 {
+            if c1 < 0.0 {
+                -c0 / c1
+            } else {
+                f64::INFINITY
+            }
+        } else {
+            let disc = c1 * c1 - 4.0 * c2 * c0;
+            if disc < 0.0 {
+                f64::INFINITY
+            } else {
+                let sq = disc.sqrt();
+                let q = -0.5 * (c1 + c1.signum() * sq);
+                let (r1, r2) = (q / c2, if q != 0.0 { c0 / q } else { f64::INFINITY });
+                [r1, r2].into_iter().filter(|&r| r > 0.0).fold(f64::INFINITY, f64::min)
+            }
+        };
+        if root <= 1.0 / 0.8 {
+            step = step.min(0.8 * root);
+        }
+    }
+    step
+}
+
+/// Local-global iterations that never invert a triangle: each global step is
+/// taken only as far as every triangle stays positively oriented. The global
+/// step's quadratic is convex and minimal at the full step, so a shorter step
+/// still lowers it: the energy keeps decreasing.
+fn iterate_injective(
+    ctx: &Ctx<'_>,
+    system: &System,
+    weight: &[f64],
+    uv: &mut [c64],
+    history: &mut Vec<f64>,
+    max_iterations: u32,
+    first_iteration: u32,
+) -> Result<(u32, bool), ArapError> {
+    let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, uv);
+    let mut iterations = 0;
+    while iterations < max_iterations {
+        iterations += 1;
+        let target = ctx
+            .space
+            .expand(&system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, weight, &rot)));
+        check_finite(&target, first_iteration + iterations)?;
+        let du: Vec<c64> = target.iter().zip(uv.iter()).map(|(t, u)| t - u).collect();
+        let a = max_injective_step(ctx.mesh, ctx.space, uv, &du);
+        for (u, d) in uv.iter_mut().zip(&du) {
+            *u += d * a;
+        }
+        let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, uv);
         let change = (energy - e) / e.max(f64::MIN_POSITIVE);
         energy = e;
         rot = r;
         history.push(e);
-        if change.abs() < cfg.tolerance || e == 0.0 {
-            converged = true;
+        if change.abs() < ctx.cfg.tolerance || e <= 1e-20 * ctx.total_area {
+            return Ok((iterations, true));
+        }
+    }
+    Ok((iterations, false))
+}
+
+struct Ctx<'a> {
+    mesh: &'a ManifoldMesh,
+    space: &'a SeamlessSpace,
+    frames: &'a FaceData<Frame>,
+    cfg: &'a ArapConfig,
+    total_area: f64,
+}
+
+/// Runs the initialization, the local-global iteration and the flip repair.
+///
+/// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`].
+pub fn solve(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    space: &SeamlessSpace,
+    theta: &FaceData<f64>,
+    cfg: &ArapConfig,
+) -> Result<ArapResult, ArapError> {
+    if cfg.tolerance.is_nan() || cfg.tolerance < 0.0 {
+        return Err(ArapError::Config(format!("tolerance {} must be >= 0", cfg.tolerance)));
+    }
+    if !(cfg.flip_weight.is_finite() && cfg.flip_weight >= 1.0) {
+        return Err(ArapError::Config(format!(
+            "flip_weight {} must be >= 1",
+            cfg.flip_weight
+        )));
+    }
+    if theta.len() != mesh.n_faces() {
+        return Err(ArapError::Config(format!(
+            "{} cross-field angles for {} faces",
+            theta.len(),
+            mesh.n_faces()
+        )));
+    }
+    let frames = frames(mesh, positions)?;
+    let ctx = Ctx {
+        mesh,
+        space,
+        frames: &frames,
+        cfg,
+        total_area: frames.iter().map(|f| f.area).sum(),
+    };
+    let mut weight = vec![1.0; mesh.n_faces()];
+    let system = global_system(mesh, space, &frames, &weight)?;
+    let mut uv = match cfg.init {
+        Init::CrossField => {
+            let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
+            space.expand(&system.solve(&global_rhs(mesh, space, &frames, &weight, &rot)))
+        }
+        Init::Lscm => lscm(mesh, positions, space, &frames)?,
+    };
+    check_finite(&uv, 0)?;
+    let mut history = vec![energy_and_rotations(mesh, space, &frames, &uv).0];
+    let (mut iterations, mut converged) =
+        iterate(&ctx, &system, &weight, &mut uv, &mut history, cfg.max_iterations, 0)?;
+    // Flip repair: ARAP's energy is finite on inverted triangles, and at some
+    // cones (typically of index -1, whose fan must open to 5 pi / 2) its minimum
+    // folds one triangle instead of opening the fan. Rounds of reweighting
+    // (flipped faces' weights times `flip_weight`) push the map to a fold-free
+    // one; then local-global iterations with a line search that never lets a
+    // triangle invert relax it towards the ARAP minimum among fold-free maps.
+    let mut repair = Vec::new();
+    let mut flipped = flipped_faces(mesh, space, &frames, &uv);
+    for _ in 0..cfg.flip_repair_rounds {
+        if flipped.is_empty() {
             break;
+        }
+        for &f in &flipped {
+            weight[f.index()] *= cfg.flip_weight;
+        }
+        let weighted_system = global_system(mesh, space, &frames, &weight)?;
+        let mut h = Vec::new();
+        let (it, _) = iterate(
+            &ctx,
+            &weighted_system,
+            &weight,
+            &mut uv,
+            &mut h,
+            cfg.max_iterations,
+            iterations,
+        )?;
+        iterations += it;
+        let now = flipped_faces(mesh, space, &frames, &uv);
+        repair.push(RepairRound {
+            flipped_before: flipped.len(),
+            iterations: it,
+            flipped_after: now.len(),
+            energy_after: h.last().copied().unwrap_or(f64::NAN),
+        });
+        history.extend(h);
+        flipped = now;
+        if flipped.is_empty() {
+            let ones = vec![1.0; mesh.n_faces()];
+            let (it, conv) = iterate_injective(
+                &ctx,
+                &system,
+                &ones,
+                &mut uv,
+                &mut history,
+                cfg.max_iterations,
+                iterations,
+            )?;
+            iterations += it;
+            converged = conv;
         }
     }
     Ok(ArapResult {
@@ -379,6 +615,7 @@ pub fn solve(
         energy_history: history,
         iterations,
         converged,
+        repair,
     })
 }
 
@@ -503,5 +740,41 @@ pub fn layout_components(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &mut [c
     }
     for (w, z) in uv.iter_mut().enumerate() {
         *z += shift[comp_of_wedge[w].index()];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// The cotangent edge form of the global step's energy equals the
+    /// Jacobian form `A ||J - R||_F^2` for any UVs and rotation.
+    #[test]
+    fn edge_form_equals_jacobian_form() {
+        let faces = [[0u32, 1, 2]];
+        let m = ManifoldMesh::new(3, &faces).unwrap();
+        let p: VertexData<[f64; 3]> = VertexData::from_vec(vec![[0.1, 0.0, 0.3], [1.3, 0.2, -0.1], [0.4, 0.9, 0.5]]);
+        let fr = frames(&m, &p).unwrap()[FaceId(0)];
+        let u = [c64::new(0.3, -0.2), c64::new(1.1, 0.4), c64::new(0.2, 1.3)];
+        for r in [c64::new(1.0, 0.0), c64::new(0.6, 0.8), c64::new(0.0, -1.0)] {
+            let (a, b) = jacobian(&fr, u);
+            // ||J - R||^2 = 2 (|alpha - r|^2 + |beta|^2) for J z = alpha z + beta conj z.
+            let jac = fr.area * 2.0 * ((a - r).norm_sqr() + b.norm_sqr());
+            let mut edge = 0.0;
+            for c in 0..3 {
+                let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+                edge += fr.half_cot[c] * (u[i] - u[j] - r * (fr.x[i] - fr.x[j])).norm_sqr();
+            }
+            assert!((jac - edge).abs() < 1e-12 * jac.max(1.0), "{jac} vs {edge}");
+        }
+        // The Jacobian maps the frame's edges to the UV edges.
+        let (a, b) = jacobian(&fr, u);
+        for j in 1..3 {
+            let e = fr.x[j] - fr.x[0];
+            let img = a * e + b * e.conj();
+            assert!((img - (u[j] - u[0])).norm() < 1e-12);
+        }
+        assert!((fr.x[1] - fr.x[0]).norm() > 0.0 && fr.x[2].im > 0.0);
     }
 }

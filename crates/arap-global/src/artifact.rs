@@ -85,6 +85,12 @@ pub fn to_payload(p: &Parametrization, init: Init) -> dto::Param {
         converged: p.result.converged,
         energy_history: p.result.energy_history.clone(),
         n_free_translations: p.space.n_free_translations() as u64,
+        repair_rounds: p.result.repair.len() as u32,
+        flipped_before_repair: p
+            .result
+            .repair
+            .first()
+            .map_or(p.metrics.flipped, |r| r.flipped_before as u64),
         metrics: p.metrics.clone(),
     }
 }

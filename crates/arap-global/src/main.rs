@@ -15,7 +15,9 @@ use incflat_stage::{note, StageError};
 /// UVs to the seamless ones (the two sides of every seam differ exactly by the
 /// seam's rotation k pi/2 plus one translation per seam chain), starts from one
 /// global step with the cross-field rotations (or from seamless LSCM), and runs
-/// local-global ARAP iterations with one factorization. Components are laid out
+/// local-global ARAP iterations with one factorization, optionally followed by
+/// flip repair (reweighting flipped triangles, then fold-free iterations).
+/// Components are laid out
 /// side by side. Writes the PARM artifact: UVs per wedge, the wedge of every
 /// corner, per-face distortion min_R ||J - R||, the energy history and a
 /// summary (mean and area-weighted distortion, fraction below 0.2, max, flips,
@@ -35,7 +37,8 @@ struct Args {
     /// The XFLD artifact of the same mesh (cross-field).
     #[arg(long)]
     field: PathBuf,
-    /// A TOML config (fields: init = "cross-field" | "lscm", tolerance, max_iterations).
+    /// A TOML config (fields: init = "cross-field" | "lscm", tolerance,
+    /// max_iterations, flip_repair_rounds, flip_weight).
     #[arg(long)]
     config: Option<PathBuf>,
     /// The PARM artifact to write.
@@ -93,7 +96,7 @@ fn main() -> ExitCode {
         let m = &p.metrics;
         note(&format!(
             "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
-             {:.1}% below 0.2, {} flipped; {} cones, {} seam edges, seam residual {:.1e}",
+             {:.1}% below 0.2, {} flipped ({} cones folded); {} cones, {} seam edges, seam residual {:.1e}",
             p.result.iterations,
             if p.result.converged { "converged" } else { "not converged" },
             arap_global::arap::iterations_within(&p.result.energy_history, 0.01),
@@ -103,6 +106,7 @@ fn main() -> ExitCode {
             m.max_distortion,
             100.0 * m.fraction_below_0_2,
             m.flipped,
+            m.folded_cones,
             m.n_cones,
             m.n_seam_edges,
             m.max_seam_residual

@@ -66,6 +66,7 @@ pub fn metrics(
             (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
         })
         .sum();
+    let errors = cone_angle_errors(mesh, space, cones, uv);
     Ok((
         dist,
         Metrics {
@@ -79,9 +80,11 @@ pub fn metrics(
             n_seam_edges: space.cut().n_seam_edges() as u64,
             seam_length,
             max_seam_residual: max_seam_residual(mesh, space.cut(), k, uv) / diag,
-            max_cone_angle_error: cone_angle_errors(mesh, space, cones, uv)
-                .into_iter()
+            max_cone_angle_error: errors
+                .iter()
+                .map(|e| (e - TAU * (e / TAU).round()).abs())
                 .fold(0.0, f64::max),
+            folded_cones: errors.iter().filter(|&&e| e > 1e-6).count() as u64,
             area_ratio: uv_area / area.max(f64::MIN_POSITIVE),
         },
     ))

@@ -57,9 +57,14 @@ fn lscm_start_converges_to_the_same_exact_map() {
         init: Init::Lscm,
         tolerance: 1e-12,
         max_iterations: 2000,
+        ..ArapConfig::default()
     };
     let r = run(&m, &p, &s, &cfg);
     assert!(r.metrics.max_distortion < 1e-4, "{:?}", r.metrics);
     assert!(r.metrics.max_seam_residual < 1e-12);
-    assert!(r.result.iterations > 1, "LSCM is not already isometric on the cube");
+    // LSCM is exact up to a similarity: its start is not isometric, but its
+    // rotations are, so one global step lands on the exact map.
+    let h = &r.result.energy_history;
+    assert!(h[0] > 1e-3, "{h:?}");
+    assert!(*h.last().unwrap() < 1e-18, "{h:?}");
 }

@@ -40,8 +40,14 @@ pub mod v1 {
         /// are the UV edge vectors on the two sides, relative to the UV bounding
         /// box diagonal.
         pub max_seam_residual: f64,
-        /// Largest `|UV angle sum - (2 pi - k pi/2)|` over the cones (radians).
+        /// Largest distance of `UV angle sum - (2 pi - k pi/2)` to a multiple of
+        /// `2 pi` over the cones (radians): the rotation the seams impose, always
+        /// round-off.
         pub max_cone_angle_error: f64,
+        /// Cones whose UV angle sum differs from `2 pi - k pi/2` by a non-zero
+        /// multiple of `2 pi`: the fan around the cone realizes its angle with an
+        /// inverted (folded) triangle.
+        pub folded_cones: u64,
         /// Total UV area over total 3D area.
         pub area_ratio: f64,
     }
@@ -66,6 +72,11 @@ pub mod v1 {
         pub energy_history: Vec<f64>,
         /// Free translations of the seamless space (one complex unknown each).
         pub n_free_translations: u64,
+        /// Flip-repair rounds run (config `flip_repair_rounds`; 0 when off or
+        /// nothing was flipped).
+        pub repair_rounds: u32,
+        /// Flipped triangles before the flip repair.
+        pub flipped_before_repair: u64,
         /// Quality figures.
         pub metrics: Metrics,
     }
@@ -85,7 +96,8 @@ impl Summary for v1::Param {
             (
                 "arap".into(),
                 json!({"init": self.init, "iterations": self.iterations, "converged": self.converged,
-                       "energy": m.energy}),
+                       "energy": m.energy, "repair_rounds": self.repair_rounds,
+                       "flipped_before_repair": self.flipped_before_repair}),
             ),
             (
                 "distortion".into(),
@@ -95,7 +107,8 @@ impl Summary for v1::Param {
             (
                 "seams".into(),
                 json!({"edges": m.n_seam_edges, "length": m.seam_length, "max_residual": m.max_seam_residual,
-                       "cones": m.n_cones, "max_cone_angle_error": m.max_cone_angle_error}),
+                       "cones": m.n_cones, "max_cone_angle_error": m.max_cone_angle_error,
+                       "folded_cones": m.folded_cones}),
             ),
         ]
     }

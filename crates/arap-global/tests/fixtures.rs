@@ -1,0 +1,137 @@
+//! ARAP on every clean fixture with the pipeline's own cones (flattening and
+//! rounding): exact seams, cone angles as prescribed, monotone energy, no
+//! non-finite values; the torus without cones gets translations only.
+
+#![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures
+
+mod common;
+
+use arap_global::{metrics::cone_angle_errors, ArapConfig};
+use common::{exact_cones, load, pipeline_cones, run, setup};
+
+#[test]
+fn every_clean_fixture_is_seamless_with_monotone_energy() {
+    for fx in incflat_testkit::clean_fixtures() {
+        let (m, p) = load(fx.file);
+        // Rounding cannot place the tetrahedron's cones (every vertex is one, of
+        // index 2: issue 7's tiny meshes); its exact cones make every vertex
+        // fixed by the translations, which exercises the translation gauge.
+        let cones = if fx.file == "tetrahedron.obj" {
+            exact_cones(&m, &p)
+        } else {
+            pipeline_cones(&m, &p)
+        };
+        let s = setup(&m, &p, cones.clone());
+        let r = run(&m, &p, &s, &ArapConfig::default());
+        let mt = &r.metrics;
+        assert!(
+            r.result.uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
+            "{}",
+            fx.file
+        );
+        assert!(mt.max_seam_residual < 1e-10, "{}: {mt:?}", fx.file);
+        let errs = cone_angle_errors(&m, &r.space, &cones, &r.result.uv);
+        assert_eq!(errs.len(), cones.len());
+        assert!(
+            errs.iter().all(|&e| e < 1e-9),
+            "{}: cone angle errors {errs:?}",
+            fx.file
+        );
+        // Monotone up to round-off (1e-20 per unit area: distortion 1e-10).
+        let area = discrete_geometry::Geometry::new(&m, &p).unwrap().total_area();
+        let h = &r.result.energy_history;
+        for w in h.windows(2) {
+            assert!(
+                w[1] <= w[0] * (1.0 + 1e-12) + 1e-20 * area,
+                "{}: energy rose: {h:?}",
+                fx.file
+            );
+        }
+        assert!(
+            mt.mean_distortion.is_finite() && mt.mean_distortion < 0.5,
+            "{}: {mt:?}",
+            fx.file
+        );
+        assert_eq!(r.distortion.len(), m.n_faces());
+        if fx.file == "tetrahedron.obj" {
+            assert_eq!(cones.len(), 4);
+            assert!(matches!(r.space.pins()[0], arap_global::Unknown::Translation(_)));
+            assert!(mt.max_distortion < 1e-9, "the tetrahedron unfolds exactly: {mt:?}");
+        }
+    }
+}
+
+#[test]
+fn torus_without_cones_has_translations_only() {
+    let (m, p) = load("torus.obj");
+    let s = setup(&m, &p, Vec::new());
+    assert!(
+        s.seams.k.iter().all(|&k| k == 0),
+        "a cone-free torus has no seam rotation"
+    );
+    assert!(m.edges().filter(|&e| s.seams.seams[e]).count() > 0);
+    let r = run(&m, &p, &s, &ArapConfig::default());
+    assert!(r.metrics.max_seam_residual < 1e-10, "{:?}", r.metrics);
+    assert_eq!(r.metrics.flipped, 0);
+    assert!(r.metrics.max_cone_angle_error == 0.0);
+    // Two loops, each with one free translation (the period).
+    assert_eq!(r.space.n_free_translations(), 2, "chains {}", s.chains.len());
+}
+
+#[test]
+fn two_components_are_laid_out_without_overlap() {
+    let (m, p) = load("two_spheres.obj");
+    let cones = pipeline_cones(&m, &p);
+    let s = setup(&m, &p, cones);
+    let r = run(&m, &p, &s, &ArapConfig::default());
+    let mut boxes = vec![[f64::INFINITY, f64::NEG_INFINITY]; m.n_components()];
+    for (w, &v) in r.space.cut().wedge_vertex().iter().enumerate() {
+        let c = m.vertex_component(v).0 as usize;
+        boxes[c][0] = boxes[c][0].min(r.result.uv[w].re);
+        boxes[c][1] = boxes[c][1].max(r.result.uv[w].re);
+    }
+    assert_eq!(boxes.len(), 2);
+    assert!(boxes[0][1] < boxes[1][0], "u ranges overlap: {boxes:?}");
+    assert!(r.metrics.max_seam_residual < 1e-10);
+}
+
+/// Flip repair on a shared mesh whose ARAP minimum folds two cone fans
+/// (torus_4k: two cones of index -1 at nearly flat vertices): the repaired map
+/// has no flipped triangle, every cone angle exact, seams still exact, and the
+/// distortion stays close. Skipped when `../shared/meshes` is missing.
+#[test]
+fn flip_repair_unfolds_the_cone_fans_of_torus_4k() {
+    let shared = std::env::var_os("INCFLAT_SHARED")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| incflat_testkit::fixtures_dir().join("../../../shared"));
+    let path = shared.join("meshes/small/torus_4k.obj");
+    let Ok(read) = mesh_io::input::read_path(&path) else {
+        eprintln!("note: {} not found; skipped", path.display());
+        return;
+    };
+    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
+    let (m, p) = (c.mesh, incflat_mesh::VertexData::from_vec(c.positions));
+    let s = setup(&m, &p, pipeline_cones(&m, &p));
+    let plain = run(&m, &p, &s, &ArapConfig::default());
+    assert!(
+        plain.metrics.flipped > 0 && plain.metrics.folded_cones > 0,
+        "{:?}",
+        plain.metrics
+    );
+    assert!(plain.metrics.flipped >= plain.metrics.folded_cones);
+    let cfg = ArapConfig {
+        flip_repair_rounds: 8,
+        ..ArapConfig::default()
+    };
+    let fixed = run(&m, &p, &s, &cfg);
+    let mt = &fixed.metrics;
+    assert_eq!((mt.flipped, mt.folded_cones), (0, 0), "{mt:?}");
+    assert!(mt.max_seam_residual < 1e-10 && mt.max_cone_angle_error < 1e-9, "{mt:?}");
+    assert!(!fixed.result.repair.is_empty());
+    assert!(
+        mt.mean_distortion < 1.1 * plain.metrics.mean_distortion,
+        "{} vs {}",
+        mt.mean_distortion,
+        plain.metrics.mean_distortion
+    );
+}
