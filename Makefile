@@ -8,6 +8,7 @@
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make lint                     # rustfmt check and clippy -D warnings
 #   make fixtures                 # regenerate fixtures/meshes from incflat-testkit
+#   make report MESH=...          # pictures + HTML page (make run writes it too)
 #   make inspect ART=out/x/mesh.art
 .DELETE_ON_ERROR:
 .SECONDARY:
@@ -28,11 +29,15 @@ DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global incflat-inspect
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global incflat-inspect incflat-report
 
-.PHONY: run build test lint fixtures inspect clean-out
-run: $(DIR)/param.obj $(DIR)/param.glb
+.PHONY: run report build test lint fixtures inspect clean-out
+run: $(DIR)/param.obj $(DIR)/param.glb $(DIR)/report/index.html
 	@echo "incflat: $(MESH) parametrized: $(DIR)/param.obj, $(DIR)/param.glb (artifacts in $(DIR)/)"
+	@echo "incflat: report: $(DIR)/report/index.html"
+
+report: $(DIR)/report/index.html
+	@echo "incflat: report: $(DIR)/report/index.html"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -74,6 +79,13 @@ $(DIR)/param.obj: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 
 $(DIR)/param.glb: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --glb $@
+
+# Pictures and the HTML page; the flattening history only when the cones come
+# from flattening (not with CONES=).
+REPORT_CAND := $(if $(strip $(CONES)),,$(DIR)/candidates.art)
+$(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(BIN)/incflat-report
+	$(BIN)/incflat-report --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --param $(DIR)/param.art \
+		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) --out-dir $(DIR)/report
 
 test:
 	$(CARGO) test --workspace --release --locked

@@ -58,6 +58,10 @@ const ALLOWED: &[(&str, &str)] = &[
     ("arap-global", "incflat-stage"),
     ("arap-global", "mesh-io"),
     ("arap-global", "cross-field"),
+    ("incflat-report", "incflat-mesh"),
+    ("incflat-report", "incflat-artifact"),
+    ("incflat-report", "incflat-stage"),
+    ("incflat-report", "mesh-io"),
     ("incflat-inspect", "incflat-artifact"),
     ("incflat-inspect", "incflat-stage"),
 ];

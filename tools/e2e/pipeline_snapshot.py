@@ -17,6 +17,7 @@ import argparse
 import difflib
 import json
 import shutil
+import struct
 import subprocess
 import sys
 import tempfile
@@ -52,6 +53,30 @@ def summarize(inspect: Path, art: Path) -> str:
     return json.dumps(doc, indent=1, sort_keys=True)
 
 
+REPORT_FILES = ["checker_front.png", "checker_side.png", "checker_oblique.png", "distortion_front.png",
+                "distortion_side.png", "distortion_oblique.png", "uv.png", "histogram.png", "history.png"]
+
+
+def png_size(path: Path):
+    """(width, height) of a PNG, or None if the file is not one."""
+    b = path.read_bytes()[:24]
+    if len(b) < 24 or b[:8] != b"\x89PNG\r\n\x1a\n" or b[12:16] != b"IHDR":
+        return None
+    return struct.unpack(">II", b[16:24])
+
+
+def check_report(d: Path) -> str:
+    """The report's pictures: every file a PNG, embedded in index.html."""
+    rep = d / "report"
+    html = (rep / "index.html").read_text() if (rep / "index.html").is_file() else ""
+    lines = []
+    for f in REPORT_FILES:
+        size = png_size(rep / f) if (rep / f).is_file() else None
+        embedded = html.count("data:image/png;base64,") >= len(REPORT_FILES) and f in html
+        lines.append(f"{f}: {'%dx%d' % size if size else 'MISSING'}{'' if embedded else ' (not in index.html)'}")
+    return "\n".join(lines)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--update", action="store_true")
@@ -78,6 +103,7 @@ def main() -> int:
             text = f"# make run MESH={mesh}: artifact summaries (tools/e2e/pipeline_snapshot.py)\n"
             for a in ARTIFACTS:
                 text += f"\n## {a}.art\n" + summarize(REPO / "target" / "release" / "incflat-inspect", d / f"{a}.art") + "\n"
+            text += "\n## report\n" + check_report(d) + "\n"
             snap = snap_dir / f"{m}.txt"
             if args.update or not snap.exists():
                 snap.write_text(text)
@@ -89,6 +115,17 @@ def main() -> int:
                 failed.append(m)
             else:
                 print(f"e2e: {m}: matches {snap.relative_to(REPO)}")
+        # A report of mismatched artifacts is refused (exit 2) without output.
+        if (work / "cube" / "mesh.art").is_file() and (work / "torus" / "param.art").is_file():
+            bad = work / "bad-report"
+            r = subprocess.run([str(REPO / "target" / "release" / "incflat-report"), "--mesh", str(work / "cube" / "mesh.art"),
+                                "--cones", str(work / "cube" / "cones.art"), "--param", str(work / "torus" / "param.art"),
+                                "--out-dir", str(bad)], capture_output=True, text=True)
+            if r.returncode != 2 or "mismatch" not in r.stderr or (bad / "index.html").exists():
+                print(f"e2e: incflat-report accepted mismatched artifacts (exit {r.returncode}): {r.stderr}", file=sys.stderr)
+                failed.append("report-mismatch")
+            else:
+                print("e2e: incflat-report rejects mismatched artifacts")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     if failed:

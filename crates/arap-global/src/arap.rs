@@ -74,10 +74,11 @@ pub struct ArapConfig {
     pub tolerance: f64,
     /// At most this many local-global iterations (also per repair round).
     pub max_iterations: u32,
-    /// Rounds of flip repair after convergence (0: none).
+    /// Rounds of flip repair after convergence (0: none); see `untangle`.
     pub flip_repair_rounds: u32,
-    /// Factor applied to the weight of a flipped face in each repair round.
-    pub flip_weight: f64,
+    /// Weight `mu` of the inversion penalty in the first repair round (times 10
+    /// per further round).
+    pub flip_penalty: f64,
 }
 
 impl Default for ArapConfig {
@@ -86,8 +87,8 @@ impl Default for ArapConfig {
             init: Init::CrossField,
             tolerance: 1e-5,
             max_iterations: 300,
-            flip_repair_rounds: 0,
-            flip_weight: 10.0,
+            flip_repair_rounds: 4,
+            flip_penalty: 100.0,
         }
     }
 }
@@ -197,8 +198,7 @@ fn closest_rotation(alpha: c64) -> c64 {
     }
 }
 
-/// One round of flip repair: the flipped faces' weights are multiplied by
-/// `flip_weight` and the local-global iteration reruns.
+/// One round of flip repair (see the `untangle` module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RepairRound {
     /// Flipped faces before the round.
@@ -207,8 +207,10 @@ pub struct RepairRound {
     pub iterations: u32,
     /// Flipped faces after it.
     pub flipped_after: usize,
-    /// Unweighted ARAP energy after it.
+    /// ARAP energy after it.
     pub energy_after: f64,
+    /// Cones whose angle is off by a multiple of `2 pi` after it.
+    pub folded_cones_after: usize,
 }
 
 /// The result of [`solve`].
@@ -375,45 +377,43 @@ fn flipped_faces(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<F
         .collect()
 }
 
-/// Local-global iterations from `uv` until the relative decrease of the
-/// (weighted) energy falls below the tolerance; pushes the unweighted energy
-/// after every iteration. Returns (iterations, converged).
+/// The current map: the reduced unknowns and the UVs `u = P x` they give.
+struct State {
+    x: Vec<c64>,
+    uv: Vec<c64>,
+}
+
+impl State {
+    fn new(space: &SeamlessSpace, x: Vec<c64>) -> Self {
+        let uv = space.expand(&x);
+        State { x, uv }
+    }
+}
+
+/// Local-global iterations until the relative energy decrease falls below the
+/// tolerance; pushes the energy after every iteration. Returns (iterations,
+/// converged).
 fn iterate(
     ctx: &Ctx<'_>,
     system: &System,
-    weight: &[f64],
-    uv: &mut Vec<c64>,
+    st: &mut State,
     history: &mut Vec<f64>,
     max_iterations: u32,
     first_iteration: u32,
 ) -> Result<(u32, bool), ArapError> {
-    let weighted = |uv: &[c64]| -> (f64, f64, Vec<c64>) {
-        let mut e = 0.0;
-        let mut ew = 0.0;
-        let rot = ctx
-            .mesh
-            .face_ids()
-            .map(|f| {
-                let (a, b) = jacobian(&ctx.frames[f], face_uv(ctx.mesh, ctx.space, uv, f));
-                let d2 = ctx.frames[f].area * distortion(a, b).powi(2);
-                e += d2;
-                ew += weight[f.index()] * d2;
-                closest_rotation(a)
-            })
-            .collect();
-        (e, ew, rot)
-    };
-    let (_, mut energy_w, mut rot) = weighted(uv);
+    let ones = vec![1.0; ctx.mesh.n_faces()];
+    let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
     let mut iterations = 0;
     while iterations < max_iterations {
         iterations += 1;
-        *uv = ctx
-            .space
-            .expand(&system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, weight, &rot)));
-        check_finite(uv, first_iteration + iterations)?;
-        let (e, ew, r) = weighted(uv);
-        let change = (energy_w - ew) / ew.max(f64::MIN_POSITIVE);
-        energy_w = ew;
+        *st = State::new(
+            ctx.space,
+            system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &ones, &rot)),
+        );
+        check_finite(&st.uv, first_iteration + iterations)?;
+        let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
+        let change = (energy - e) / e.max(f64::MIN_POSITIVE);
+        energy = e;
         rot = r;
         history.push(e);
         // Relative decrease below the tolerance, or an energy at round-off level
@@ -473,26 +473,26 @@ fn max_injective_step(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], du
 fn iterate_injective(
     ctx: &Ctx<'_>,
     system: &System,
-    weight: &[f64],
-    uv: &mut [c64],
+    st: &mut State,
     history: &mut Vec<f64>,
     max_iterations: u32,
     first_iteration: u32,
 ) -> Result<(u32, bool), ArapError> {
-    let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, uv);
+    let ones = vec![1.0; ctx.mesh.n_faces()];
+    let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
     let mut iterations = 0;
     while iterations < max_iterations {
         iterations += 1;
-        let target = ctx
-            .space
-            .expand(&system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, weight, &rot)));
-        check_finite(&target, first_iteration + iterations)?;
-        let du: Vec<c64> = target.iter().zip(uv.iter()).map(|(t, u)| t - u).collect();
-        let a = max_injective_step(ctx.mesh, ctx.space, uv, &du);
-        for (u, d) in uv.iter_mut().zip(&du) {
-            *u += d * a;
+        let target = system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &ones, &rot));
+        let dx: Vec<c64> = target.iter().zip(&st.x).map(|(t, u)| t - u).collect();
+        let du = ctx.space.expand(&dx);
+        check_finite(&du, first_iteration + iterations)?;
+        let a = max_injective_step(ctx.mesh, ctx.space, &st.uv, &du);
+        for (x, d) in st.x.iter_mut().zip(&dx) {
+            *x += d * a;
         }
-        let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, uv);
+        st.uv = ctx.space.expand(&st.x);
+        let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
         let change = (energy - e) / e.max(f64::MIN_POSITIVE);
         energy = e;
         rot = r;
@@ -504,6 +504,9 @@ fn iterate_injective(
     Ok((iterations, false))
 }
 
+/// At most this many fold-free iterations after a successful flip repair.
+const RELAX_ITERATIONS: u32 = 30;
+
 struct Ctx<'a> {
     mesh: &'a ManifoldMesh,
     space: &'a SeamlessSpace,
@@ -514,21 +517,23 @@ struct Ctx<'a> {
 
 /// Runs the initialization, the local-global iteration and the flip repair.
 ///
-/// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`].
+/// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`];
+/// `cones` (with their indices) keep their angles during the flip repair.
 pub fn solve(
     mesh: &ManifoldMesh,
     positions: &VertexData<[f64; 3]>,
     space: &SeamlessSpace,
     theta: &FaceData<f64>,
+    cones: &[(VertexId, i32)],
     cfg: &ArapConfig,
 ) -> Result<ArapResult, ArapError> {
     if cfg.tolerance.is_nan() || cfg.tolerance < 0.0 {
         return Err(ArapError::Config(format!("tolerance {} must be >= 0", cfg.tolerance)));
     }
-    if !(cfg.flip_weight.is_finite() && cfg.flip_weight >= 1.0) {
+    if !(cfg.flip_penalty.is_finite() && cfg.flip_penalty > 0.0) {
         return Err(ArapError::Config(format!(
-            "flip_weight {} must be >= 1",
-            cfg.flip_weight
+            "flip_penalty {} must be > 0",
+            cfg.flip_penalty
         )));
     }
     if theta.len() != mesh.n_faces() {
@@ -546,70 +551,77 @@ pub fn solve(
         cfg,
         total_area: frames.iter().map(|f| f.area).sum(),
     };
-    let mut weight = vec![1.0; mesh.n_faces()];
-    let system = global_system(mesh, space, &frames, &weight)?;
-    let mut uv = match cfg.init {
+    let ones = vec![1.0; mesh.n_faces()];
+    let system = global_system(mesh, space, &frames, &ones)?;
+    let mut st = match cfg.init {
         Init::CrossField => {
             let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
-            space.expand(&system.solve(&global_rhs(mesh, space, &frames, &weight, &rot)))
+            State::new(space, system.solve(&global_rhs(mesh, space, &frames, &ones, &rot)))
         }
-        Init::Lscm => lscm(mesh, positions, space, &frames)?,
+        Init::Lscm => State::new(space, lscm(mesh, positions, space, &frames)?),
     };
-    check_finite(&uv, 0)?;
-    let mut history = vec![energy_and_rotations(mesh, space, &frames, &uv).0];
-    let (mut iterations, mut converged) =
-        iterate(&ctx, &system, &weight, &mut uv, &mut history, cfg.max_iterations, 0)?;
-    // Flip repair: ARAP's energy is finite on inverted triangles, and at some
-    // cones (typically of index -1, whose fan must open to 5 pi / 2) its minimum
-    // folds one triangle instead of opening the fan. Rounds of reweighting
-    // (flipped faces' weights times `flip_weight`) push the map to a fold-free
-    // one; then local-global iterations with a line search that never lets a
-    // triangle invert relax it towards the ARAP minimum among fold-free maps.
+    check_finite(&st.uv, 0)?;
+    let mut history = vec![energy_and_rotations(mesh, space, &frames, &st.uv).0];
+    let (mut iterations, mut converged) = iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?;
+    // Flip repair (see the `untangle` module): penalty rounds until no triangle
+    // is inverted, then local-global iterations whose global step stops short
+    // of inverting any triangle.
     let mut repair = Vec::new();
-    let mut flipped = flipped_faces(mesh, space, &frames, &uv);
+    let mut flipped = flipped_faces(mesh, space, &frames, &st.uv);
+    let folded = |uv: &[c64]| -> usize {
+        crate::metrics::cone_angle_errors(mesh, space, cones, uv)
+            .iter()
+            .filter(|&&e| e > 1e-6)
+            .count()
+    };
+    let mut mu = cfg.flip_penalty;
     for _ in 0..cfg.flip_repair_rounds {
         if flipped.is_empty() {
             break;
         }
-        for &f in &flipped {
-            weight[f.index()] *= cfg.flip_weight;
-        }
-        let weighted_system = global_system(mesh, space, &frames, &weight)?;
-        let mut h = Vec::new();
-        let (it, _) = iterate(
-            &ctx,
-            &weighted_system,
-            &weight,
-            &mut uv,
-            &mut h,
+        let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
+        let mut x = st.x.clone();
+        let unfolded = |x: &[c64]| flipped_faces(mesh, space, &frames, &space.expand(x)).is_empty();
+        let m = crate::untangle::lbfgs(
+            mesh,
+            space,
+            &frames,
+            &mut x,
+            mu,
             cfg.max_iterations,
-            iterations,
-        )?;
-        iterations += it;
-        let now = flipped_faces(mesh, space, &frames, &uv);
+            1e-9,
+            &precondition,
+            &unfolded,
+        );
+        st = State::new(space, x);
+        check_finite(&st.uv, iterations + m.iterations)?;
+        iterations += m.iterations;
+        let now = flipped_faces(mesh, space, &frames, &st.uv);
+        let e = energy_and_rotations(mesh, space, &frames, &st.uv).0;
+        history.push(e);
         repair.push(RepairRound {
             flipped_before: flipped.len(),
-            iterations: it,
+            iterations: m.iterations,
             flipped_after: now.len(),
-            energy_after: h.last().copied().unwrap_or(f64::NAN),
+            energy_after: e,
+            folded_cones_after: folded(&st.uv),
         });
-        history.extend(h);
         flipped = now;
+        mu *= 10.0;
         if flipped.is_empty() {
-            let ones = vec![1.0; mesh.n_faces()];
             let (it, conv) = iterate_injective(
                 &ctx,
                 &system,
-                &ones,
-                &mut uv,
+                &mut st,
                 &mut history,
-                cfg.max_iterations,
+                cfg.max_iterations.min(RELAX_ITERATIONS),
                 iterations,
             )?;
             iterations += it;
             converged = conv;
         }
     }
+    let uv = st.uv;
     Ok(ArapResult {
         uv,
         energy_history: history,
@@ -705,8 +717,7 @@ fn lscm(
     } else {
         Vec::new()
     };
-    let full: Vec<c64> = (0..n).map(|j| value[j].unwrap_or_else(|| x[idx[j]])).collect();
-    Ok(space.expand(&full))
+    Ok((0..n).map(|j| value[j].unwrap_or_else(|| x[idx[j]])).collect())
 }
 
 /// Places the components side by side along `u` (in component order, bottoms

@@ -10,6 +10,7 @@ pub mod arap;
 pub mod artifact;
 pub mod metrics;
 pub mod seamless;
+mod untangle;
 
 pub use arap::{solve, ArapConfig, ArapError, ArapResult, Init};
 pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
@@ -51,7 +52,7 @@ pub fn parametrize(
     cfg: &ArapConfig,
 ) -> Result<Parametrization, ParamError> {
     let space = SeamlessSpace::new(mesh, seams)?;
-    let mut result = solve(mesh, positions, &space, theta, cfg)?;
+    let mut result = solve(mesh, positions, &space, theta, seams.cones, cfg)?;
     arap::layout_components(mesh, &space, &mut result.uv);
     let (distortion, metrics) = metrics::metrics(mesh, positions, &space, seams.k, seams.cones, &result.uv)?;
     Ok(Parametrization {

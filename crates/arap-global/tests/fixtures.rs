@@ -96,9 +96,11 @@ fn two_components_are_laid_out_without_overlap() {
 }
 
 /// Flip repair on a shared mesh whose ARAP minimum folds two cone fans
-/// (torus_4k: two cones of index -1 at nearly flat vertices): the repaired map
-/// has no flipped triangle, every cone angle exact, seams still exact, and the
-/// distortion stays close. Skipped when `../shared/meshes` is missing.
+/// (torus_4k: two cones of index -1 at nearly flat vertices, one fan with an
+/// inverted triangle, one closed to pi/2 with an inverted sliver): without the
+/// repair there are flipped triangles; with it (the default) none, the seams
+/// and cone angles (mod 2 pi) still exact, the reflex fan opened, and the
+/// distortion about the same. Skipped when `../shared/meshes` is missing.
 #[test]
 fn flip_repair_unfolds_the_cone_fans_of_torus_4k() {
     let shared = std::env::var_os("INCFLAT_SHARED")
@@ -112,24 +114,25 @@ fn flip_repair_unfolds_the_cone_fans_of_torus_4k() {
     let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
     let (m, p) = (c.mesh, incflat_mesh::VertexData::from_vec(c.positions));
     let s = setup(&m, &p, pipeline_cones(&m, &p));
-    let plain = run(&m, &p, &s, &ArapConfig::default());
+    let off = ArapConfig {
+        flip_repair_rounds: 0,
+        ..ArapConfig::default()
+    };
+    let plain = run(&m, &p, &s, &off);
     assert!(
         plain.metrics.flipped > 0 && plain.metrics.folded_cones > 0,
         "{:?}",
         plain.metrics
     );
-    assert!(plain.metrics.flipped >= plain.metrics.folded_cones);
-    let cfg = ArapConfig {
-        flip_repair_rounds: 8,
-        ..ArapConfig::default()
-    };
-    let fixed = run(&m, &p, &s, &cfg);
+    assert!(plain.result.repair.is_empty());
+    let fixed = run(&m, &p, &s, &ArapConfig::default());
     let mt = &fixed.metrics;
-    assert_eq!((mt.flipped, mt.folded_cones), (0, 0), "{mt:?}");
+    assert_eq!(mt.flipped, 0, "{mt:?}");
+    assert!(mt.folded_cones < plain.metrics.folded_cones, "{mt:?}");
     assert!(mt.max_seam_residual < 1e-10 && mt.max_cone_angle_error < 1e-9, "{mt:?}");
     assert!(!fixed.result.repair.is_empty());
     assert!(
-        mt.mean_distortion < 1.1 * plain.metrics.mean_distortion,
+        mt.mean_distortion < 1.05 * plain.metrics.mean_distortion,
         "{} vs {}",
         mt.mean_distortion,
         plain.metrics.mean_distortion

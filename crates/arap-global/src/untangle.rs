@@ -1,0 +1,244 @@
+//! Unfolding inverted triangles (flip repair).
+//!
+//! ARAP's energy is finite on inverted triangles, and at some cones (mostly of
+//! index -1 at nearly flat vertices, whose fan of 5 to 7 triangles must open to
+//! `5 pi/2`) its minimum inverts one triangle of the fan instead of opening all
+//! of them: the cone's image, fixed by the seam translations, sits outside the
+//! right sheet of its link. A local fix is impossible (the cone moves only with
+//! its chain's translation), so the repair works on the whole seamless space:
+//!
+//! `F(x) = sum_f A_f [ 2 ((|alpha_f| - 1)^2 + |beta_f|^2) + mu max(0, delta - det J_f)^2 ]`,
+//!
+//! the ARAP energy plus a penalty on triangles whose `det J = |alpha|^2 - |beta|^2`
+//! is below `delta`, minimized by L-BFGS over the reduced unknowns `x` with the
+//! ARAP global matrix `H` as preconditioner (`H` is the Hessian of the ARAP
+//! energy for fixed rotations, so the first step is the local-global step).
+//! `mu` grows tenfold per round until no triangle is inverted.
+//!
+//! What the repair cannot change: a cone's angle sum. It is fixed modulo
+//! `2 pi` by the seams and otherwise locally constant (moving a link vertex
+//! changes two corner angles at the cone by opposite amounts), so a fan that
+//! ARAP closed to the cone angle minus `2 pi` (for example `pi/2` instead of
+//! `5 pi/2`, all triangles positive) stays closed; `metrics::folded_cones`
+//! counts such cones.
+//!
+//! Gradients are complex: for a real function `f` of a complex `z` the gradient
+//! is `df/d(re z) + i df/d(im z)`, and through a complex-linear map `z = c w`
+//! it pulls back to `conj(c)` times it. `alpha` and `beta` are complex-linear
+//! in the UV edge vectors, and the UVs in `x` (`u = P x`), so the gradient in
+//! `x` is `P^H` of the per-wedge gradients.
+
+use faer::c64;
+
+use incflat_mesh::{FaceData, ManifoldMesh};
+
+use crate::arap::Frame;
+use crate::seamless::SeamlessSpace;
+
+/// Penalty threshold on `det J` (maps near isometric have `det J` near 1).
+pub(crate) const DELTA: f64 = 0.05;
+
+/// The objective and, if asked, its gradient in `x`.
+pub(crate) fn objective(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    x: &[c64],
+    mu: f64,
+    grad: Option<&mut Vec<c64>>,
+) -> f64 {
+    let uv = space.expand(x);
+    let cw = space.cut().corner_wedge().as_slice();
+    let want_grad = grad.is_some();
+    let mut g_wedge = if want_grad {
+        vec![c64::new(0.0, 0.0); space.n_wedges()]
+    } else {
+        Vec::new()
+    };
+    let mut total = 0.0;
+    for f in mesh.face_ids() {
+        let fr = &frames[f];
+        let b = 3 * f.index();
+        let w = [cw[b] as usize, cw[b + 1] as usize, cw[b + 2] as usize];
+        let (e1, e2) = (fr.x[1] - fr.x[0], fr.x[2] - fr.x[0]);
+        let det_e = e1 * e2.conj() - e1.conj() * e2;
+        // alpha = c1 d1 + c2 d2, beta = b1 d1 + b2 d2 with d_j = u_j - u_0.
+        let (c1, c2) = (e2.conj() / det_e, -e1.conj() / det_e);
+        let (b1, b2) = (-e2 / det_e, e1 / det_e);
+        let (d1, d2) = (uv[w[1]] - uv[w[0]], uv[w[2]] - uv[w[0]]);
+        let alpha = c1 * d1 + c2 * d2;
+        let beta = b1 * d1 + b2 * d2;
+        let na = alpha.norm();
+        let det = alpha.norm_sqr() - beta.norm_sqr();
+        let m = (DELTA - det).max(0.0);
+        let a = fr.area;
+        total += a * (2.0 * ((na - 1.0).powi(2) + beta.norm_sqr()) + mu * m * m);
+        if want_grad {
+            // d/dalpha of 2 (|alpha| - 1)^2 and of mu m^2 with m = delta - |alpha|^2 + |beta|^2.
+            let unit = if na > 0.0 { alpha / na } else { c64::new(0.0, 0.0) };
+            let g_alpha = unit * (4.0 * a * (na - 1.0)) - alpha * (4.0 * a * mu * m);
+            let g_beta = beta * (4.0 * a) + beta * (4.0 * a * mu * m);
+            let g1 = c1.conj() * g_alpha + b1.conj() * g_beta;
+            let g2 = c2.conj() * g_alpha + b2.conj() * g_beta;
+            g_wedge[w[1]] += g1;
+            g_wedge[w[2]] += g2;
+            g_wedge[w[0]] -= g1 + g2;
+        }
+    }
+    if let Some(g) = grad {
+        *g = space.project(&g_wedge);
+    }
+    total
+}
+
+fn re_dot(a: &[c64], b: &[c64]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p.re * q.re + p.im * q.im).sum()
+}
+
+/// Outcome of [`lbfgs`].
+pub(crate) struct Minimized {
+    /// Iterations run.
+    pub(crate) iterations: u32,
+}
+
+/// L-BFGS (memory 8) on `F(., mu)` from `x`, with `precondition(g)` as the
+/// initial inverse Hessian; stops after `max_iterations`, when a line search
+/// fails, when the relative decrease falls below `tolerance`, or when `done(x)`
+/// (checked every 5 iterations).
+pub(crate) fn lbfgs(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    x: &mut Vec<c64>,
+    mu: f64,
+    max_iterations: u32,
+    tolerance: f64,
+    precondition: &dyn Fn(&[c64]) -> Vec<c64>,
+    done: &dyn Fn(&[c64]) -> bool,
+) -> Minimized {
+    const MEMORY: usize = 8;
+    let mut g = Vec::new();
+    let mut value = objective(mesh, space, frames, x, mu, Some(&mut g));
+    let mut hist: std::collections::VecDeque<(Vec<c64>, Vec<c64>, f64)> = std::collections::VecDeque::new();
+    let mut iterations = 0;
+    while iterations < max_iterations {
+        iterations += 1;
+        // Two-loop recursion.
+        let mut q = g.clone();
+        let mut alphas = Vec::with_capacity(hist.len());
+        for (s, y, rho) in hist.iter().rev() {
+            let a = rho * re_dot(s, &q);
+            for (qi, yi) in q.iter_mut().zip(y) {
+                *qi -= yi * a;
+            }
+            alphas.push(a);
+        }
+        let mut r = precondition(&q);
+        for ((s, y, rho), a) in hist.iter().zip(alphas.iter().rev()) {
+            let b = rho * re_dot(y, &r);
+            for (ri, si) in r.iter_mut().zip(s) {
+                *ri += si * (a - b);
+            }
+        }
+        let d: Vec<c64> = r.iter().map(|v| -v).collect();
+        let slope = re_dot(&g, &d);
+        if slope >= 0.0 {
+            hist.clear();
+            continue;
+        }
+        // Backtracking (Armijo).
+        let mut t = 1.0;
+        let mut accepted = None;
+        for _ in 0..40 {
+            let trial: Vec<c64> = x.iter().zip(&d).map(|(xi, di)| xi + di * t).collect();
+            let v = objective(mesh, space, frames, &trial, mu, None);
+            if v.is_finite() && v <= value + 1e-4 * t * slope {
+                accepted = Some((trial, v));
+                break;
+            }
+            t *= 0.5;
+        }
+        let Some((trial, v)) = accepted else { break };
+        let mut g_new = Vec::new();
+        let _ = objective(mesh, space, frames, &trial, mu, Some(&mut g_new));
+        let s: Vec<c64> = trial.iter().zip(x.iter()).map(|(a, b)| a - b).collect();
+        let y: Vec<c64> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
+        let sy = re_dot(&s, &y);
+        if sy > 1e-300 {
+            hist.push_back((s, y, 1.0 / sy));
+            if hist.len() > MEMORY {
+                hist.pop_front();
+            }
+        }
+        let decrease = (value - v) / value.abs().max(f64::MIN_POSITIVE);
+        *x = trial;
+        g = g_new;
+        value = v;
+        if decrease < tolerance || (iterations % 5 == 0 && done(x)) {
+            break;
+        }
+    }
+    Minimized { iterations }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::seamless::Seams;
+    use incflat_mesh::{EdgeData, VertexData};
+
+    /// The gradient matches central differences of the objective, with the
+    /// penalty active (some triangles inverted).
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join("disk.obj")).unwrap();
+        let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
+        let (m, p) = (c.mesh, VertexData::from_vec(c.positions));
+        let seams = EdgeData::from_elem(false, m.n_edges());
+        let k = EdgeData::from_elem(0u8, m.n_edges());
+        let space = SeamlessSpace::new(
+            &m,
+            Seams {
+                seams: &seams,
+                k: &k,
+                chains: &[],
+                cones: &[],
+            },
+        )
+        .unwrap();
+        let frames = crate::arap::frames(&m, &p).unwrap();
+        // A deterministic pseudo-random map, far from isometric.
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let x: Vec<c64> = space
+            .unknowns()
+            .iter()
+            .map(|u| match u {
+                crate::seamless::Unknown::Vertex(v) => {
+                    let q = p[*v];
+                    c64::new(q[0] + 0.3 * rnd(), q[1] + 0.3 * rnd())
+                }
+                crate::seamless::Unknown::Translation(_) => c64::new(rnd(), rnd()),
+            })
+            .collect();
+        let mu = 7.0;
+        let mut g = Vec::new();
+        let f0 = objective(&m, &space, &frames, &x, mu, Some(&mut g));
+        assert!(f0 > 0.0);
+        let d: Vec<c64> = (0..x.len()).map(|_| c64::new(rnd(), rnd())).collect();
+        let h = 1e-6;
+        let plus: Vec<c64> = x.iter().zip(&d).map(|(a, b)| a + b * h).collect();
+        let minus: Vec<c64> = x.iter().zip(&d).map(|(a, b)| a - b * h).collect();
+        let fd = (objective(&m, &space, &frames, &plus, mu, None) - objective(&m, &space, &frames, &minus, mu, None))
+            / (2.0 * h);
+        let an = re_dot(&g, &d);
+        assert!(
+            (fd - an).abs() < 1e-5 * an.abs().max(1.0),
+            "finite difference {fd} vs gradient {an}"
+        );
+    }
+}
