@@ -7,20 +7,16 @@
 mod common;
 
 use arap_global::{metrics::cone_angle_errors, ArapConfig};
-use common::{exact_cones, load, pipeline_cones, run, setup};
+use common::{load, pipeline_cones, run, setup};
 
 #[test]
 fn every_clean_fixture_is_seamless_with_monotone_energy() {
     for fx in incflat_testkit::clean_fixtures() {
         let (m, p) = load(fx.file);
-        // Rounding cannot place the tetrahedron's cones (every vertex is one, of
-        // index 2: issue 7's tiny meshes); its exact cones make every vertex
-        // fixed by the translations, which exercises the translation gauge.
-        let cones = if fx.file == "tetrahedron.obj" {
-            exact_cones(&m, &p)
-        } else {
-            pipeline_cones(&m, &p)
-        };
+        // On the tetrahedron every vertex becomes a cone of index 2 (rounding's
+        // fallback for tiny meshes), so every vertex is fixed by the
+        // translations, which exercises the translation gauge.
+        let cones = pipeline_cones(&m, &p);
         let s = setup(&m, &p, cones.clone());
         let r = run(&m, &p, &s, &ArapConfig::default());
         let mt = &r.metrics;
@@ -55,6 +51,7 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
         assert_eq!(r.distortion.len(), m.n_faces());
         if fx.file == "tetrahedron.obj" {
             assert_eq!(cones.len(), 4);
+            assert!(cones.iter().all(|c| c.1 == 2), "{cones:?}");
             assert!(matches!(r.space.pins()[0], arap_global::Unknown::Translation(_)));
             assert!(mt.max_distortion < 1e-9, "the tetrahedron unfolds exactly: {mt:?}");
         }

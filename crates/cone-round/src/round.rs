@@ -286,9 +286,14 @@ pub fn round_candidates(
         // A cone beyond `max_index` (it can only be the last one of a closed
         // component, which takes what Gauss-Bonnet leaves) is split: one unit of
         // its index moves to a vertex two edges away, not next to any cone, with
-        // the input curvature of the same sign as large as possible.
+        // the input curvature of the same sign as large as possible; where there
+        // is no such vertex, to a neighbour that is not a cone, else to the cone
+        // of the same sign with the smallest index while that evens them out.
         if let Some(max) = cfg.max_index {
-            while let Some(i) = (0..n).find(|&i| k_local[i].abs() > max) {
+            while let Some(i) = (0..n)
+                .filter(|&i| k_local[i].abs() > max)
+                .max_by_key(|&i| (k_local[i].abs(), std::cmp::Reverse(i)))
+            {
                 let sign = k_local[i].signum();
                 let near_cone = |w: usize| k_local[w] != 0 || p.neighbors(w).iter().any(|&x| k_local[x] != 0);
                 let mut best: Option<usize> = None;
@@ -310,7 +315,43 @@ pub fn round_candidates(
                         }
                     }
                 }
-                let Some(w) = best else { break };
+                // No room two edges away (tiny meshes: on a tetrahedron every
+                // vertex is a neighbour of every other): a neighbour that is not
+                // a cone, else the cone of the same sign with the smallest index
+                // while that evens the indices out.
+                let best = best.or_else(|| {
+                    p.neighbors(i)
+                        .iter()
+                        .copied()
+                        .filter(|&w| p.interior[w] && k_local[w] == 0)
+                        .max_by(|&a, &b| {
+                            (f64::from(sign) * p.curvature[a])
+                                .total_cmp(&(f64::from(sign) * p.curvature[b]))
+                                .then(b.cmp(&a))
+                        })
+                });
+                let Some(w) = best else {
+                    let j = (0..n)
+                        .filter(|&j| j != i && k_local[j].signum() == sign && k_local[i].abs() >= k_local[j].abs() + 2)
+                        .min_by_key(|&j| (k_local[j].abs(), j));
+                    let Some(j) = j else { break };
+                    k_local[i] -= sign;
+                    k_local[j] += sign;
+                    for x in [i, j] {
+                        if free_last != Some(x) {
+                            constrained[x] = true;
+                            rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
+                        }
+                    }
+                    (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
+                    order.push(RoundStep {
+                        vertex: p.global[j],
+                        curvature: kappa[j],
+                        k: k_local[j],
+                        energy: energy(p, &lphi),
+                    });
+                    continue;
+                };
                 let before_w = kappa[w];
                 k_local[i] -= sign;
                 k_local[w] = sign;

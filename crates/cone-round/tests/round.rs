@@ -132,12 +132,16 @@ fn the_metric_of_given_cones_has_those_cones() {
 }
 
 #[test]
-fn a_tetrahedron_is_too_coarse_for_cones_below_four() {
+fn a_tetrahedron_gets_four_cones_of_index_two() {
     // Its four vertices are pairwise adjacent, so flattening leaves one candidate
-    // with all 4 pi of curvature: k = 8 has no positive cone angle.
+    // with all 4 pi of curvature (k = 8, no positive cone angle); the split
+    // moves units to the non-cone neighbours, then evens the indices out.
     let (m, p) = load("tetrahedron.obj");
     let f = flatten(&m, &p, &FlattenConfig::default()).unwrap();
+    assert_eq!(f.candidates.len(), 1);
     let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
-    let e = round_candidates(&m, &p, &ids, &f.phi, &RoundConfig::default()).unwrap_err();
-    assert!(matches!(e, RoundError::ConeTooLarge { k: 8, .. }), "{e}");
+    let r = round_candidates(&m, &p, &ids, &f.phi, &RoundConfig::default()).unwrap();
+    assert_eq!(r.cones.len(), 4);
+    assert!(r.cones.iter().all(|c| c.1 == 2), "{:?}", r.cones);
+    assert_eq!(r.components[0].sum_k, 8);
 }
