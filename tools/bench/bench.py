@@ -1,12 +1,25 @@
 #!/usr/bin/env python3
-"""incflat benchmark: flattening time (incremental vs naive), candidate quality
-(safeguarded default vs the paper's literal loop) and scaling, in one run.
+"""incflat benchmark, in one run: (a) flattening time (incremental vs naive),
+(b) candidate quality (safeguarded default vs the paper's literal loop),
+(c) scaling, (d) rounding, and for the complete pipeline (Makefile command
+lines, config/*.toml): (e) the final parametrization of every clean shared mesh
+(distortion, flips, and the independent evaluator's seamless / cone verdict),
+(f) ARAP initialization (cross-field vs LSCM start: iterations to 1% of the
+final energy), (g) the MI-ARAP comparison (external cone sets vs our cones on
+the same mesh) and (h) whole-pipeline and arap-global time targets.
 
-Python 3.11 standard library only. Runs every measurement sequentially (the
-machine is shared: never two benchmarks at once) and writes BENCHMARKS.md.
+Python 3.11 standard library only (the evaluator, run as a separate process,
+needs numpy and scipy). Runs every measurement sequentially (the machine is
+shared: never two benchmarks at once) and writes BENCHMARKS.md.
 
     python3 tools/bench/bench.py                 # full run (what `make bench` does)
     python3 tools/bench/bench.py --only fandisk,bunny_1k --out /tmp/B.md   # quick check
+    python3 tools/bench/bench.py --sections e,f,g,h --only fandisk,kitten --out /tmp/B.md
+                                                 # the pipeline sections only
+
+--only restricts (a)-(f) and (h) to the named meshes ((f) then runs on every
+selected mesh); (g) always runs its three small external cone sets. Large
+igea_268k is left out of (e) unless --with-igea is given.
 
 Every stage runs under GNU time (`/usr/bin/time -f "%e %M"`) for peak memory; if
 it is missing the script installs it (`apt-get install -y time`, root only) or
@@ -66,6 +79,33 @@ STAGE_BINS = ["mesh-io", "discrete-geometry", "cone-flatten", "cone-round", "inc
 ROUND_MESHES = ["fandisk", "elephant", "bunny_closed"]
 ROUND_TARGETS = {"fandisk": 0.5, "elephant": 3.0, "bunny_closed": 3.0}
 
+# --- (e)-(h): the complete pipeline, command lines as in the Makefile --------
+# These binaries are snapshotted too, but a missing one only fails the stages
+# that need it (recorded in the tables), it does not stop the run.
+PIPE_BINS = ["cross-field", "arap-global"]
+# The Makefile's configs (snapshotted at start, like the binaries).
+PIPE_CONFIGS = {"cone-flatten": "config/cone-flatten.toml", "cone-round": "config/cone-round.toml",
+                "arap-global": "config/arap-global.toml"}
+# (e) every clean shared mesh (not dirty/; igea_268k only with --with-igea).
+PARAM_SKIP_FOLDERS = {"dirty"}
+PARAM_BIG = "igea_268k"
+# Paper, Table 1: D_final (our method) and D_MI (MI-ARAP), mean triangle distortion.
+PAPER["fandisk"].update({"d_final": 0.0829, "d_mi": 0.161})
+PAPER["elephant"].update({"d_final": 0.113, "d_mi": 0.197})
+SEAM_TOL = 1e-9  # seamless: evaluator angle and length-ratio deviations (and chain translations)
+# (f) initialization: cross-field vs LSCM start, run to a tight tolerance.
+INIT_MESHES = ["fandisk", "elephant", "kitten"]
+INIT_TOL, INIT_MAX_IT = 1e-8, 2000
+INIT_PAPER_RATIO = 3.0  # paper, section 7: ~3x fewer local-global iterations to reach 1%
+# (g) external cone sets (/work/shared/external-cones/README.md): label, mesh, cone file.
+EXTERNAL_CONES = [("eight", "eight.off", "eight.sings"), ("bumpy", "bumpy.off", "bumpy.sings"),
+                  ("aircraft", "aircraft.obj", "aircraft_Th_hat")]
+# (h) time targets (seconds): whole pipeline (sum of the stage processes, export
+# included), and arap-global alone on kitten with a loose tolerance.
+PIPE_TIME_TARGETS = {"fandisk": 3.0, "kitten": 15.0}
+ARAP_ALONE = {"mesh": "kitten", "tolerance": 1e-4, "target": 3.0}
+ALL_SECTIONS = ["a", "b", "c", "d", "e", "f", "g", "h"]
+
 
 # --- small helpers -----------------------------------------------------------
 def log(msg: str) -> None:
@@ -115,6 +155,125 @@ def last_line(text: str, n: int = 160) -> str:
     s = lines[-1] if lines else ""
     s = s.replace("|", "/")
     return s if len(s) <= n else s[: n - 1] + "…"
+
+
+def err_line(text: str, n: int = 160) -> str:
+    """The telling part of a failing process's stderr: its first `error` line
+    (plus the last line when that adds something, e.g. a TOML parser's detail)."""
+    lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
+    first = next((ln for ln in lines if ln.lower().startswith("error")), None)
+    if first is None:
+        return last_line(text, n)
+    s = first if first == lines[-1] else f"{first} … {lines[-1]}"
+    s = s.replace("|", "/")
+    return s if len(s) <= n else s[: n - 1] + "…"
+
+
+ARAP_LINE = re.compile(r"arap-global: (\d+) iterations \(([^,)]*), within 1% of the final energy after (\d+)\), "
+                       r"energy ([-+0-9.eE]+|nan|inf|NaN)")
+
+
+def parse_arap_stderr(text: str) -> dict:
+    """arap-global's summary line: iterations, converged, iterations to 1% of the final energy, energy."""
+    m = ARAP_LINE.search(text)
+    if not m:
+        return {}
+    return {"iterations": int(m.group(1)), "converged": m.group(2).strip() == "converged",
+            "to_1pct": int(m.group(3)), "energy": float(m.group(4))}
+
+
+def summary_from_stderr(text: str) -> dict | None:
+    """Fallback when incflat-inspect cannot read the PARM artifact: the PARM
+    summary fields that arap-global's stderr line prints (rounded there)."""
+    lg = parse_arap_stderr(text)
+    line = next((ln for ln in text.splitlines() if ln.startswith("arap-global:")), "")
+    num = r"([-+0-9.eE]+|nan|inf)"
+    pat = {"mean": rf"distortion mean {num}", "area_weighted": rf"area-weighted {num}", "max": rf"max {num}",
+           "below_0_2": rf"{num}% below 0\.2", "flipped": r"(\d+) flipped", "cones": r"(\d+) cones,",
+           "edges": r"(\d+) seam edges", "max_residual": rf"seam residual {num}"}
+    v = {}
+    for k, rx in pat.items():
+        m = re.search(rx, line)
+        v[k] = (int(m.group(1)) if k in ("flipped", "cones", "edges") else float(m.group(1))) if m else None
+    if not lg or v["mean"] is None:
+        return None
+    if v["below_0_2"] is not None:
+        v["below_0_2"] /= 100
+    return {"arap": {k: lg[k] for k in ("iterations", "converged", "energy")},
+            "distortion": {k: v[k] for k in ("mean", "area_weighted", "max", "below_0_2", "flipped")},
+            "seams": {k: v[k] for k in ("cones", "edges", "max_residual")}, "faces": None}
+
+
+def off_to_obj(src: Path, dst: Path) -> None:
+    """Minimal ASCII OFF -> OBJ (`v` / `f` lines) that keeps vertex and face order
+    and copies coordinates as written: mesh-io keeps the input order, so the
+    evaluator's --input check compares like with like. Triangles only."""
+    rows = []
+    for ln in src.read_text(errors="replace").splitlines():
+        t = ln.split("#", 1)[0].split()
+        if t:
+            rows.append(t)
+    if not rows or rows[0][0].upper() != "OFF":
+        raise ValueError(f"{src.name}: not a plain ASCII OFF file (header {rows[0][0] if rows else 'missing'})")
+    head, i = (rows[0][1:], 1) if len(rows[0]) > 1 else ((rows[1] if len(rows) > 1 else []), 2)
+    if len(head) < 2:
+        raise ValueError(f"{src.name}: bad OFF counts line")
+    nv, nf = int(head[0]), int(head[1])
+    if len(rows) < i + nv + nf:
+        raise ValueError(f"{src.name}: truncated ({len(rows) - i} data lines, header says {nv} + {nf})")
+    out = []
+    for t in rows[i:i + nv]:
+        if len(t) < 3:
+            raise ValueError(f"{src.name}: vertex line with {len(t)} numbers")
+        [float(x) for x in t[:3]]  # noqa: B018 (validate)
+        out.append("v " + " ".join(t[:3]))
+    for t in rows[i + nv:i + nv + nf]:
+        k = int(t[0])
+        if k != 3 or len(t) < 4:
+            raise ValueError(f"{src.name}: face with {k} corners (only triangles are converted)")
+        idx = [int(x) for x in t[1:4]]
+        if min(idx) < 0 or max(idx) >= nv:
+            raise ValueError(f"{src.name}: face index out of range")
+        out.append("f " + " ".join(str(x + 1) for x in idx))
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    dst.write_text("\n".join(out) + "\n")
+
+
+def toml_value(v) -> str | None:
+    """A scalar (or list of scalars) as TOML; None for what this writer does not handle."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else ("-inf" if v == -math.inf else repr(v)))
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        xs = [toml_value(x) for x in v]
+        return None if any(x is None for x in xs) else "[" + ", ".join(xs) + "]"
+    return None
+
+
+def ratio_txt(a, b):
+    """a / b as `1.25×`; `–` when undefined."""
+    if a is None or b is None:
+        return "–"
+    if b == 0:
+        return "∞" if a > 0 else "–"
+    return f"{a / b:.2f}×"
+
+
+def sci(x, nd=1):
+    if x is None:
+        return "–"
+    return "0" if x == 0 else f"{x:.{nd}e}"
+
+
+def g(x) -> str:
+    """A tolerance as written by hand: 1e-8, 0.0001 -> 1e-4."""
+    return re.sub(r"e([-+])0*(\d)", lambda m: "e" + ("-" if m.group(1) == "-" else "") + m.group(2), f"{x:.0e}") \
+        if x and abs(x) < 1e-3 else f"{x:g}"
 
 
 def ensure_gnu_time() -> str | None:
@@ -175,7 +334,7 @@ class Runner:
                     break
         stderr = read_text(err_p)
         return {"rc": rc, "wall": wall, "rss_kb": rss_kb, "stderr": stderr,
-                "timeout": rc == 124, "cmd": " ".join(argv)}
+                "timeout": rc == 124, "cmd": " ".join(argv), "stdout_path": out_p}
 
 
 # --- the pipeline ------------------------------------------------------------
@@ -198,9 +357,35 @@ class Bench:
         for b in STAGE_BINS:
             shutil.copy2(src / b, self.bin / b)
             self.bin_digest[b] = hashlib.sha256((self.bin / b).read_bytes()).hexdigest()[:16]
+        self.missing_bins = []
+        for b in PIPE_BINS:
+            if (src / b).exists():
+                shutil.copy2(src / b, self.bin / b)
+                self.bin_digest[b] = hashlib.sha256((self.bin / b).read_bytes()).hexdigest()[:16]
+            else:
+                self.missing_bins.append(b)
+                log(f"{b} not found in {src}: its pipeline stages will be recorded as failures")
+        # Snapshot the Makefile's configs for the pipeline sections (e)-(h).
+        (self.work / "config").mkdir()
+        self.pipe_cfg, self.pipe_cfg_digest = {}, {}
+        for stage, rel in PIPE_CONFIGS.items():
+            dst = self.work / "config" / Path(rel).name
+            if (REPO / rel).exists():
+                shutil.copy2(REPO / rel, dst)
+                self.pipe_cfg_digest[rel] = hashlib.sha256(dst.read_bytes()).hexdigest()[:16]
+            else:
+                log(f"{rel} missing: the {stage} stage will fail")
+            self.pipe_cfg[stage] = dst
         self.runner = Runner(self.work, ensure_gnu_time())
         self.config = ["--config", str(Path(args.config).resolve())] if args.config else []
         self.results: dict = {}
+        self.pipes: dict = {}   # (e)-(g): chains up to field.art, by key
+        self.param: dict = {}   # (e) final parametrizations, by mesh
+        self.init: dict = {}    # (f)
+        self.ext: dict = {}     # (g), by (label, "imported" | "ours")
+        self.timed: dict = {}   # (h) whole-pipeline runs, by mesh
+        self.arap_alone: dict = {}  # (h) arap-global alone
+        self.sections = set(x.strip() for x in args.sections.split(",") if x.strip())
 
     # -- per-mesh helpers
     def meta(self, name):
@@ -411,14 +596,328 @@ class Bench:
         L.append("")
         return L
 
+    # -- the complete pipeline: sections (e)-(h) --------------------------------
+    def inspect_err(self, art: Path):
+        """incflat-inspect --json: (parsed JSON, None) or (None, the error line)."""
+        try:
+            r = subprocess.run([str(self.bin / "incflat-inspect"), "--json", str(art)], capture_output=True, text=True)
+        except OSError as e:
+            return None, str(e)
+        if r.returncode != 0:
+            return None, err_line(r.stderr) or f"rc={r.returncode}"
+        try:
+            return json.loads(r.stdout), None
+        except json.JSONDecodeError as e:
+            return None, f"bad JSON ({e})"
+
+    def mesh_file(self, name) -> Path | None:
+        f = self.meta(name).get("file")
+        return self.meshes_root / f if f else None
+
+    def run_stage(self, label: str, argv: list[str]) -> dict:
+        r = self.runner.run(argv, self.args.timeout)
+        res = {"label": label, "rc": r["rc"], "wall": r["wall"], "rss_kb": r["rss_kb"], "ok": r["rc"] == 0,
+               "stderr": r["stderr"], "stdout_path": r["stdout_path"], "error": None}
+        if r["rc"] != 0:
+            res["error"] = f"{label} " + ("timeout" if r["timeout"] else f"rc={r['rc']}") + ": " + err_line(r["stderr"])
+        return res
+
+    def arap_argv(self, d: Path, cfg: Path, out: Path) -> list[str]:
+        return [str(self.bin / "arap-global"), "--mesh", str(d / "mesh.art"), "--cones", str(d / "cones.art"),
+                "--field", str(d / "field.art"), "--config", str(cfg), "--output", str(out)]
+
+    def chain(self, d: Path, src: Path, cones_file: Path | None = None, glb: bool = False) -> list:
+        """The Makefile's command lines, as (label, argv) per stage process, in order."""
+        b = lambda x: str(self.bin / x)  # noqa: E731
+        a = lambda x: str(d / x)  # noqa: E731
+        cfg = {k: str(v) for k, v in self.pipe_cfg.items()}
+        st = [("mesh-io import", [b("mesh-io"), "import", str(src), "--output", a("mesh.art")]),
+              ("discrete-geometry", [b("discrete-geometry"), "--mesh", a("mesh.art"), "--output", a("geometry.art")])]
+        if cones_file is None:
+            st.append(("cone-flatten", [b("cone-flatten"), "--mesh", a("mesh.art"), "--geometry", a("geometry.art"),
+                                        "--config", cfg["cone-flatten"], "--stats", a("candidates.stats.json"),
+                                        "--output", a("candidates.art")]))
+            st.append(("cone-round round", [b("cone-round"), "round", "--mesh", a("mesh.art"), "--geometry",
+                                            a("geometry.art"), "--candidates", a("candidates.art"), "--config",
+                                            cfg["cone-round"], "--output", a("cones.art")]))
+        else:
+            st.append(("cone-round import", [b("cone-round"), "import", "--mesh", a("mesh.art"), "--geometry",
+                                             a("geometry.art"), "--cones", str(cones_file), "--config",
+                                             cfg["cone-round"], "--output", a("cones.art")]))
+        st.append(("cross-field", [b("cross-field"), "--mesh", a("mesh.art"), "--geometry", a("geometry.art"),
+                                   "--cones", a("cones.art"), "--output", a("field.art")]))
+        st.append(("arap-global", self.arap_argv(d, self.pipe_cfg["arap-global"], d / "param.art")))
+        st.append(("export obj", [b("mesh-io"), "export", "--mesh", a("mesh.art"), "--param", a("param.art"),
+                                  "--obj", a("param.obj")]))
+        if glb:  # the Makefile's `run` target writes the GLB in a second export process
+            st.append(("export glb", [b("mesh-io"), "export", "--mesh", a("mesh.art"), "--param", a("param.art"),
+                                      "--glb", a("param.glb")]))
+        return st
+
+    def pipe(self, key: str, src: Path | None, cones_file: Path | None = None) -> dict:
+        """mesh-io import .. cross-field once (Makefile command lines); the
+        artifacts feed the arap-global runs of (e), (f) and (g). Cached by key."""
+        if key in self.pipes:
+            return self.pipes[key]
+        d = self.work / "pipe" / key
+        d.mkdir(parents=True, exist_ok=True)
+        res = {"ok": False, "dir": d, "error": None, "stages": {}, "cones": None}
+        self.pipes[key] = res
+        if src is None or not Path(src).exists():
+            res["error"] = f"mesh file not found: {src}"
+            return res
+        if cones_file is not None and not Path(cones_file).exists():
+            res["error"] = f"cone file not found: {cones_file}"
+            return res
+        log(f"{key}: pipeline up to cross-field")
+        for label, argv in self.chain(d, Path(src), cones_file):
+            if label == "arap-global":
+                break
+            r = self.run_stage(label, argv)
+            res["stages"][label] = {k: r[k] for k in ("wall", "rss_kb", "rc")}
+            if not r["ok"]:
+                res["error"] = r["error"]
+                return res
+        j = self.inspect(d / "cones.art")
+        res["cones"] = ((j or {}).get("summary", {}).get("cones") or {}).get("count")
+        res["ok"] = True
+        return res
+
+    def arap(self, pipe: dict, cfg: Path, out_name: str, runs: int, label: str) -> dict:
+        """arap-global on a pipe's artifacts, `runs` times (median wall, max RSS);
+        the PARM summary (incflat-inspect) and the stderr summary line of the first run."""
+        res = {"ok": False, "error": None, "walls": [], "rss_kb": None, "note": ""}
+        if not pipe["ok"]:
+            res["error"] = pipe["error"]
+            return res
+        d = pipe["dir"]
+        out = d / out_name
+        res["param"] = out
+        first = None
+        for i in range(runs):
+            log(f"{label}: arap-global run {i + 1}/{runs}")
+            if out.exists():
+                out.unlink()
+            r = self.run_stage("arap-global", self.arap_argv(d, cfg, out))
+            if not r["ok"]:
+                res["error"] = r["error"]
+                return res
+            res["walls"].append(r["wall"])
+            if r["rss_kb"] is not None:
+                res["rss_kb"] = max(res["rss_kb"] or 0, r["rss_kb"])
+            j, ierr = self.inspect_err(out)
+            if j is None:
+                cur = summary_from_stderr(r["stderr"])
+                if cur is None:
+                    res["error"] = f"incflat-inspect could not read the PARM artifact: {ierr}"
+                    return res
+                res["from_stderr"] = True
+                msg = f"PARM summary from arap-global's stderr (rounded): incflat-inspect failed: {ierr}"
+                if msg not in res["note"]:
+                    res["note"] = (res["note"] + "; " if res["note"] else "") + msg
+            else:
+                s = j.get("summary", {})
+                cur = {"arap": s.get("arap") or {}, "distortion": s.get("distortion") or {},
+                       "seams": s.get("seams") or {}, "faces": s.get("faces")}
+            cur["log"] = parse_arap_stderr(r["stderr"])
+            if first is None:
+                first = cur
+            elif (cur["arap"].get("iterations"), cur["arap"].get("energy"), cur["distortion"].get("mean")) != \
+                    (first["arap"].get("iterations"), first["arap"].get("energy"), first["distortion"].get("mean")) \
+                    and "results differ between runs" not in res["note"]:
+                res["note"] = (res["note"] + "; " if res["note"] else "") + "results differ between runs"
+        res.update(first)
+        res["wall"] = median(res["walls"])
+        res["ok"] = True
+        return res
+
+    def evaluate(self, obj: Path, input_obj: Path) -> dict:
+        """The independent evaluator (evalparam.py --json --input, seam tolerance SEAM_TOL)."""
+        ev = Path(self.args.evaluator)
+        if not ev.exists():
+            return {"ok": False, "error": f"evaluator not found: {ev}"}
+        r = self.runner.run([sys.executable, str(ev), str(obj), "--input", str(input_obj), "--json",
+                             "--seam-tol", repr(SEAM_TOL)], self.args.timeout)
+        try:
+            j = json.loads(read_text(r["stdout_path"]))
+        except ValueError:
+            j = None
+        if r["rc"] != 0 or not isinstance(j, dict) or "error" in j:
+            msg = j.get("error") if isinstance(j, dict) else None
+            txt = last_line(str(msg)) if msg else err_line(r["stderr"])
+            return {"ok": False, "error": f"evaluator rc={r['rc']}: {txt}"}
+        seams, cones = j.get("seams") or {}, j.get("cones") or {}
+        raw = (j.get("distortion") or {}).get("raw") or {}
+        iso = raw.get("isometric") or {}
+        return {"ok": True, "seamless_flag": seams.get("seamless"), "angle_dev": seams.get("angle_deviation_max"),
+                "ratio_dev": seams.get("length_ratio_deviation_max"),
+                "translation_dev_rel": (seams.get("chains") or {}).get("translation_deviation_max_rel"),
+                "seam_edges": seams.get("seam_edges"), "cones": cones.get("cones"),
+                "cone_dev": cones.get("cone_deviation_max"), "mean": iso.get("mean"),
+                "area_weighted": iso.get("area_weighted_mean"), "flipped": raw.get("flipped"),
+                "degenerate": raw.get("degenerate"), "gb_residual": cones.get("gauss_bonnet_residual"),
+                "warnings": len(j.get("warnings") or [])}
+
+    @staticmethod
+    def seamless(ev: dict) -> bool:
+        """Seamless to SEAM_TOL: the evaluator's verdict at that tolerance, and
+        its max angle and length-ratio deviations (none without seam edges)."""
+        if not ev or not ev.get("ok"):
+            return False
+        devs_ok = all(x is None or x <= SEAM_TOL for x in (ev.get("angle_dev"), ev.get("ratio_dev")))
+        if (ev.get("seam_edges") or 0) > 0 and (ev.get("angle_dev") is None or ev.get("ratio_dev") is None):
+            devs_ok = False
+        return bool(ev.get("seamless_flag")) and devs_ok
+
+    def export_eval(self, d: Path, param: Path, input_obj: Path | None, input_err: str | None = None) -> dict:
+        obj = param.with_suffix(".obj")
+        r = self.run_stage("export obj", [str(self.bin / "mesh-io"), "export", "--mesh", str(d / "mesh.art"),
+                                          "--param", str(param), "--obj", str(obj)])
+        if not r["ok"]:
+            return {"ok": False, "error": r["error"]}
+        if input_obj is None:
+            return {"ok": False, "error": input_err or "no OBJ input for the evaluator"}
+        return self.evaluate(obj, input_obj)
+
+    def final_param(self, name: str) -> dict:
+        """(e): the Makefile chain, arap-global `runs` times, export, evaluator."""
+        if name in self.param:
+            return self.param[name]
+        src = self.mesh_file(name)
+        pipe = self.pipe(name, src)
+        res = self.arap(pipe, self.pipe_cfg["arap-global"], "param.art", self.args.runs, name)
+        self.param[name] = res
+        if res["ok"]:
+            log(f"{name}: export, evaluator")
+            res["eval"] = self.export_eval(pipe["dir"], res["param"], src)
+        return res
+
+    def derived_arap_cfg(self, file_name: str, **over) -> Path:
+        """The Makefile's arap-global config (snapshot) with some fields overridden,
+        so that fields added to config/arap-global.toml later carry over."""
+        path = self.work / "config" / file_name
+        if path.exists():
+            return path
+        base = {}
+        try:
+            import tomllib
+            base = tomllib.loads(read_text(self.pipe_cfg["arap-global"]))
+        except (ImportError, ValueError) as e:
+            log(f"could not read {self.pipe_cfg['arap-global']} ({e}): {file_name} has only the overridden fields")
+        base.update(over)
+        lines = [f"# {PIPE_CONFIGS['arap-global']} with {', '.join(over)} overridden (tools/bench/bench.py)"]
+        for k, v in base.items():
+            t = toml_value(v)
+            if t is None:
+                log(f"{file_name}: field {k} not copied (not a scalar)")
+                continue
+            lines.append(f"{k} = {t}")
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+    def init_compare(self, name: str) -> dict:
+        """(f): arap-global from the cross-field and from the LSCM start, tight tolerance, one run each."""
+        pipe = self.pipe(name, self.mesh_file(name))
+        out = {"cones": pipe.get("cones")}
+        for init in ("cross-field", "lscm"):
+            cfg = self.derived_arap_cfg(f"arap-{init}-tight.toml", init=init, tolerance=INIT_TOL,
+                                        max_iterations=INIT_MAX_IT)
+            out[init] = self.arap(pipe, cfg, f"param-{init}-tight.art", 1, f"{name} (init {init})")
+        self.init[name] = out
+        return out
+
+    def external(self) -> None:
+        """(g): each external cone set imported, and our own cones, on the same mesh file."""
+        root = Path(self.args.external_cones)
+        for label, mesh, cones in EXTERNAL_CONES:
+            src = root / mesh
+            inp, inp_err = src, None
+            if src.suffix.lower() == ".off":  # the evaluator reads OBJ only
+                inp = self.work / "ext" / (src.stem + ".obj")
+                try:
+                    off_to_obj(src, inp)
+                except (OSError, ValueError) as e:
+                    inp, inp_err = None, f"OFF -> OBJ for the evaluator: {e}"
+            for mode, cf in (("imported", root / cones), ("ours", None)):
+                key = f"ext-{label}-{mode}"
+                pipe = self.pipe(key, src, cf)
+                res = self.arap(pipe, self.pipe_cfg["arap-global"], "param.art", 1, key)
+                res["cones"] = pipe.get("cones")
+                if res["ok"]:
+                    res["eval"] = self.export_eval(pipe["dir"], res["param"], inp, inp_err)
+                self.ext[(label, mode)] = res
+
+    def timed_pipeline(self, name: str) -> dict:
+        """(h): the whole Makefile chain (both exports), fresh, `runs` times."""
+        src = self.mesh_file(name)
+        d = self.work / "timed" / name
+        res = {"ok": False, "runs": [], "error": None, "dir": d}
+        self.timed[name] = res
+        if src is None or not src.exists():
+            res["error"] = f"mesh file not found: {src}"
+            return res
+        for i in range(self.args.runs):
+            shutil.rmtree(d, ignore_errors=True)
+            d.mkdir(parents=True)
+            log(f"{name}: whole pipeline run {i + 1}/{self.args.runs}")
+            stages = []
+            for label, argv in self.chain(d, src, glb=True):
+                r = self.run_stage(label, argv)
+                stages.append({"label": label, "wall": r["wall"], "rss_kb": r["rss_kb"]})
+                if not r["ok"]:
+                    res["error"] = (f"run {i + 1}: " if i else "") + r["error"]
+                    return res
+            res["runs"].append(stages)
+        totals = [sum(s["wall"] for s in run) for run in res["runs"]]
+        res.update({"ok": True, "total": median(totals), "min": min(totals), "max": max(totals),
+                    "rss_kb": max((s["rss_kb"] or 0 for run in res["runs"] for s in run), default=None) or None,
+                    "stage": {s["label"]: median([run[k]["wall"] for run in res["runs"]])
+                              for k, s in enumerate(res["runs"][0])}})
+        return res
+
+    def arap_alone_run(self) -> dict:
+        """(h): arap-global alone with a loose tolerance, on the artifacts of (h)'s
+        last pipeline run (or of a fresh chain up to cross-field)."""
+        n = ARAP_ALONE["mesh"]
+        t = self.timed.get(n)
+        if t and t.get("ok"):
+            pipe = {"ok": True, "dir": t["dir"], "error": None}
+        else:
+            pipe = self.pipe(n, self.mesh_file(n))
+        cfg = self.derived_arap_cfg("arap-loose.toml", tolerance=ARAP_ALONE["tolerance"])
+        self.arap_alone = self.arap(pipe, cfg, "param-loose.art", self.args.runs,
+                                    f"{n} (arap-global alone, tolerance {g(ARAP_ALONE['tolerance'])})")
+        return self.arap_alone
+
+    def pipeline_dump(self) -> dict:
+        strip = lambda r: {k: v for k, v in (r or {}).items() if k not in ("stderr",)}  # noqa: E731
+        return {"param": self.param, "init": self.init,
+                "external": {f"{a}/{b}": strip(r) for (a, b), r in self.ext.items()},
+                "timed": self.timed, "arap_alone": self.arap_alone,
+                "pipes": {k: strip(v) for k, v in self.pipes.items()}}
+
     # -- the whole run
     def run(self):
         only = set(self.args.only.split(",")) if self.args.only else None
-        sel = lambda names: [n for n in names if only is None or n in only]  # noqa: E731
-        self.timing = sel(TIMING_MESHES)
-        self.quality = sel(CLOSED_MESHES + BOUNDARY_MESHES)
-        self.scaling = sorted(sel(SCALING_MESHES), key=lambda n: (self.meta(n).get("F") or 0, n))
-        self.rounding = sel(ROUND_MESHES)
+        sec = self.sections
+        sel = lambda names, x: [n for n in names if x in sec and (only is None or n in only)]  # noqa: E731
+        by_f = lambda names: sorted(names, key=lambda n: (self.meta(n).get("F") or 0, n))  # noqa: E731
+        self.timing = sel(TIMING_MESHES, "a")
+        self.quality = sel(CLOSED_MESHES + BOUNDARY_MESHES, "b")
+        self.scaling = by_f(sel(SCALING_MESHES, "c"))
+        self.rounding = sel(ROUND_MESHES, "d")
+        # (e) every clean shared mesh; (f) three meshes, or the --only selection; (h) two.
+        clean = [n for n, m in self.index.items() if m.get("folder") not in PARAM_SKIP_FOLDERS
+                 and (n != PARAM_BIG or self.args.with_igea)]
+        self.param_meshes = by_f(sel(clean, "e"))
+        if "f" not in sec:
+            self.init_meshes = []
+        elif only is None:
+            self.init_meshes = list(INIT_MESHES)
+        else:
+            self.init_meshes = by_f([n for n in only if n in self.index])
+        self.timed_meshes = sel(list(PIPE_TIME_TARGETS), "h")
+        self.arap_alone_on = "h" in sec and (only is None or ARAP_ALONE["mesh"] in only)
         allm = sorted(set(self.timing + self.quality + self.scaling),
                       key=lambda n: (self.meta(n).get("F") or 0, n))
         self.naive_meshes = [n for n in allm if n in set(self.timing + self.scaling)
@@ -438,11 +937,23 @@ class Bench:
         for n in allm:
             if n in self.quality and not self.args.no_literal:
                 self.flatten(n, "literal")
+        # The complete pipeline. (e)'s chains (up to cross-field) feed (f).
+        for n in self.param_meshes:
+            self.final_param(n)
+        for n in self.init_meshes:
+            self.init_compare(n)
+        if "g" in sec:
+            self.external()
+        for n in self.timed_meshes:
+            self.timed_pipeline(n)
+        if self.arap_alone_on:
+            self.arap_alone_run()
         self.load_end = os.getloadavg()
         self.elapsed = time.perf_counter() - t0
         raw = self.work / "results.json"
         raw.write_text(json.dumps(self.results, indent=1, default=str))
-        log(f"raw results: {raw}")
+        (self.work / "pipeline.json").write_text(json.dumps(self.pipeline_dump(), indent=1, default=str))
+        log(f"raw results: {raw}, {self.work / 'pipeline.json'}")
 
     @staticmethod
     def git_state():
@@ -485,7 +996,12 @@ class Bench:
             f"- {rustc}; release profile; binaries snapshotted at start (sha256 prefix: "
             + ", ".join(f"{b} `{d}`" for b, d in self.bin_digest.items()) + ")",
             f"- Peak memory: {'GNU time `%M` (max RSS, KiB)' if self.runner.gnu_time else 'os.wait4 ru_maxrss'}",
-            f"- cone-flatten config: {'`' + self.args.config + '`' if self.args.config else 'built-in defaults (no `--config`)'}",
+            f"- cone-flatten config: {'`' + self.args.config + '`' if self.args.config else 'built-in defaults (no `--config`)'}"
+            " in (a)–(d)",
+            "- Pipeline sections (e)–(h): the Makefile's command lines and configs, snapshotted at start ("
+            + ", ".join(f"`{k}` `{v}`" for k, v in self.pipe_cfg_digest.items()) + "); evaluator "
+            f"`{self.args.evaluator}` (`--json --input IN --seam-tol {g(SEAM_TOL)}`)"
+            + (f"; missing binaries: {', '.join(self.missing_bins)}" if self.missing_bins else ""),
         ]
 
     def report(self) -> str:
@@ -496,16 +1012,26 @@ class Bench:
         a("Generated by `make bench` (`tools/bench/bench.py`); do not edit by hand. All numbers come from one "
           "run, measured sequentially (one process at a time). Times are medians of "
           f"{self.args.runs} runs unless stated. \"Flatten s\" is the `seconds` field of `cone-flatten --stats` "
-          "(the flattening loop only, without artifact I/O); \"wall\" is the whole process.")
+          "(the flattening loop only, without artifact I/O); \"wall\" is the whole process. "
+          "(a)–(d) time the flattening and rounding stages; (e)–(h) run the complete pipeline with the "
+          "Makefile's command lines and configs (`config/*.toml`), from import to `param.obj`: (e) the final "
+          "parametrization of every clean shared mesh, checked by the independent evaluator "
+          "(`evalparam.py`), (f) the cross-field vs LSCM start of arap-global, (g) external (MI) cone sets "
+          "against our cones on the same mesh, (h) whole-pipeline and arap-global time targets.")
         a("")
         a("## Machine")
         a("")
         L.extend(self.machine())
         a("")
-        L.extend(self.report_timing())
-        L.extend(self.report_quality())
-        L.extend(self.report_scaling())
-        L.extend(self.report_rounding())
+        sec = self.sections
+        for x, f in (("a", self.report_timing), ("b", self.report_quality), ("c", self.report_scaling),
+                     ("d", self.report_rounding), ("e", self.report_param), ("f", self.report_init),
+                     ("g", self.report_external), ("h", self.report_times)):
+            if x in sec:
+                L.extend(f())
+        if sec != set(ALL_SECTIONS):
+            a(f"Sections run: {', '.join(sorted(sec))} (`--sections`); the others were skipped.")
+            a("")
         L.extend(self.report_misses())
         return "\n".join(L) + "\n"
 
@@ -648,6 +1174,16 @@ class Bench:
                 pts_flat.append((F, inc["seconds"]))
             if F and inc.get("wall"):
                 pts_wall.append((F, inc["wall"]))
+        svg = scaling_svg([("cone-flatten (flatten s)", "#3366cc", pts_flat),
+                           ("cone-flatten (wall s)", "#dc3912", pts_wall)],
+                          "time against faces (log-log), with least-squares fits")
+        if svg:
+            # Next to the markdown file it is linked from.
+            out = Path(self.args.out).resolve().parent / "docs" / "bench-scaling.svg"
+            out.parent.mkdir(parents=True, exist_ok=True)
+            out.write_text(svg)
+            L.append("")
+            L.append("![flattening time against face count, log-log](docs/bench-scaling.svg)")
         L.append("")
         L.append("Least-squares fit log(time) = a + k·log(F) for cone-flatten:")
         L.append("")
@@ -663,6 +1199,310 @@ class Bench:
                          f"(R² = {r2:.3f}; time ≈ {math.exp(a0):.2e} · F^{k:.2f} s)")
         L.append("")
         return L
+
+    # --- report: the complete pipeline ----------------------------------------
+    def arap_cfg_text(self) -> str:
+        try:
+            import tomllib
+            c = tomllib.loads(read_text(self.pipe_cfg["arap-global"]))
+        except (ImportError, ValueError):
+            return "`config/arap-global.toml`"
+        return "`config/arap-global.toml`: " + ", ".join(
+            f'`{k} = "{v}"`' if isinstance(v, str) else f"`{k} = {g(v) if isinstance(v, (int, float)) else v}`"
+            for k, v in c.items())
+
+    def fail_row(self, head: list, ncols: int, err, meets_col: int | None = None) -> str:
+        cells = list(head) + [f"FAILED: {cell(str(err))}"]
+        cells += [""] * (ncols - len(cells))
+        if meets_col is not None:
+            cells[meets_col] = "✗"
+        return "| " + " | ".join(str(c) for c in cells) + " |"
+
+    def report_param(self) -> list[str]:
+        L = ["## (e) Final parametrization (complete pipeline)", ""]
+        L.append("Every clean mesh of /work/shared/meshes (index.json without dirty/; large/igea_268k only with "
+                 "`--with-igea`) through the Makefile chain mesh-io import → discrete-geometry → cone-flatten → "
+                 "cone-round round → cross-field → arap-global → mesh-io export (OBJ), with the Makefile's configs "
+                 f"({self.arap_cfg_text()}). From the PARM summary (`incflat-inspect --json`): cones, seam edges, "
+                 "arap-global iterations (in parentheses: iterations until the energy is within 1% of the final "
+                 "one, from its stderr line; * = not converged), and the per-triangle distortion "
+                 "d_T = min_R ‖J − R‖_F: mean, area-weighted mean, fraction of triangles with d_T < 0.2, max, "
+                 f"flipped triangles. arap-global wall s: median of {self.args.runs} runs; peak MiB: its max RSS. "
+                 "Evaluator: `evalparam.py param.obj --input IN.obj --json --seam-tol 1e-9` on the exported OBJ; "
+                 "\"seamless\" = its verdict at that tolerance. Paper D_final: Table 1, mean triangle distortion. "
+                 "**Targets: seamless to 1e-9** (evaluator max seam angle deviation and max length-ratio "
+                 "deviation ≤ 1e-9, and chain translations within 1e-9 of the UV bbox diagonal); "
+                 "**zero flipped triangles as the goal** (counts reported); fandisk and elephant: **mean ≤ "
+                 "the paper's D_final** (\"meets\"). The evaluator counts cones from signed UV angle sums, so "
+                 "next to flipped triangles it sees more cones than were prescribed (notes).")
+        L.append("")
+        hdr = ["mesh", "F", "genus", "bnd loops", "cones", "seam edges", "arap iter. (to 1%)", "arap-global wall s",
+               "peak MiB", "mean d_T", "area-wt. d_T", "< 0.2", "max d_T", "flipped", "seamless (≤ 1e-9)",
+               "max seam angle dev.", "max length-ratio dev.", "max cone dev.", "paper D_final", "meets", "notes"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|" + "---:|" * 13 + "---|" + "---:|" * 4 + "---|---|")
+        n_ok = n_seamless = n_noflip = 0
+        flips_total = 0
+        for n in self.param_meshes:
+            m = self.meta(n)
+            head = [n, m.get("F"), m.get("genus"), m.get("boundary_loops")]
+            r = self.param.get(n)
+            p = PAPER.get(n, {})
+            if r is None or not r.get("ok"):
+                L.append(self.fail_row(head, len(hdr), (r or {}).get("error", "not run"),
+                                       hdr.index("meets") if "d_final" in p else None))
+                continue
+            n_ok += 1
+            a_, dist, seams, lg = r["arap"], r["distortion"], r["seams"], r.get("log") or {}
+            ev = r.get("eval") or {}
+            notes = [r["note"]] if r.get("note") else []
+            it = f"{a_.get('iterations')}" + ("*" if a_.get("converged") is False else "") + \
+                 (f" ({lg['to_1pct']})" if "to_1pct" in lg else "")
+            if a_.get("converged") is False:
+                notes.append("arap-global not converged (max_iterations)")
+            fl = dist.get("flipped")
+            if fl == 0:
+                n_noflip += 1
+            flips_total += fl or 0
+            if ev.get("ok"):
+                sl = self.seamless(ev)
+                n_seamless += sl
+                s_txt = "yes" if sl else "**no**"
+                if ev.get("flipped") != fl:
+                    notes.append(f"evaluator: {ev.get('flipped')} flipped")
+                em, om = ev.get("mean"), dist.get("mean")
+                tol = 6e-5 if r.get("from_stderr") else max(1e-6 * abs(om or 0), 1e-9)
+                if em is None or om is None or abs(em - om) > tol:
+                    notes.append(f"evaluator mean {fmt(em, 4)}")
+                if ev.get("cones") != seams.get("cones"):
+                    notes.append(f"evaluator: {ev.get('cones')} cones")
+                if ev.get("warnings"):
+                    notes.append(f"evaluator: {ev['warnings']} warning(s)")
+                evc = [s_txt, sci(ev.get("angle_dev")), sci(ev.get("ratio_dev")), sci(ev.get("cone_dev"))]
+            else:
+                evc = ["eval failed", "–", "–", "–"]
+                notes.append(str(ev.get("error", "evaluator not run")))
+            d_final = p.get("d_final")
+            meets = "–" if d_final is None else ("✓" if (dist.get("mean") or math.inf) <= d_final else "✗")
+            rss = r.get("rss_kb")
+            row = head + [seams.get("cones"), seams.get("edges"), it, fmt_t(r.get("wall")),
+                          fmt(rss / 1024, 1) if rss else "–", fmt(dist.get("mean"), 4),
+                          fmt(dist.get("area_weighted"), 4),
+                          f"{100 * dist['below_0_2']:.1f}%" if dist.get("below_0_2") is not None else "–",
+                          fmt(dist.get("max"), 3), fl if fl is not None else "–"] + evc + \
+                [f"{d_final:g}" if d_final else "–", meets, cell("; ".join(notes))]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        nm = len(self.param_meshes)
+        L.append(f"{n_ok} of {nm} meshes parametrized; seamless to {g(SEAM_TOL)}: {n_seamless} of {n_ok}; "
+                 f"without flipped triangles: {n_noflip} of {n_ok} ({flips_total} flipped triangles in all).")
+        L.append("")
+        return L
+
+    def report_init(self) -> list[str]:
+        L = ["## (f) ARAP initialization: cross-field vs LSCM start", ""]
+        L.append("arap-global on the cones and cross-field of (e) (the same artifacts for both starts), with "
+                 f"the Makefile's config but `init` = `\"cross-field\"` or `\"lscm\"`, `tolerance = {g(INIT_TOL)}`, "
+                 f"`max_iterations = {INIT_MAX_IT}`; one run each: iterations until "
+                 "the energy is within 1% of that run's final energy (arap-global's stderr line), total "
+                 "iterations (* = not converged), final energy (PARM summary, Σ area · d_T²) and the wall time "
+                 "of that run. Paper (section 7, Figure 14: a 10K-face head with 15 cones): from the cross-field "
+                 f"start about {INIT_PAPER_RATIO:g}× fewer local-global iterations reach 1% of the final energy "
+                 "than from LSCM, i.e. a ratio LSCM / cross-field of about 3.")
+        L.append("")
+        hdr = ["mesh", "F", "cones", "cross-field: to 1%", "total iter.", "final energy", "wall s",
+               "LSCM: to 1%", "total iter.", "final energy", "wall s", "LSCM / cross-field (to 1%)",
+               "LSCM / cross-field (total)", "paper (to 1%)", "notes"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|" + "---:|" * 13 + "---|")
+        for n in self.init_meshes:
+            r = self.init.get(n) or {}
+            head = [n, self.meta(n).get("F"), r.get("cones") if r.get("cones") is not None else "–"]
+            cf, ls = r.get("cross-field") or {}, r.get("lscm") or {}
+            if not cf.get("ok") and not ls.get("ok"):
+                L.append(self.fail_row(head, len(hdr), cf.get("error") or ls.get("error") or "not run"))
+                continue
+            cells, notes, vals = [], [], {}
+            for name, x in (("cross-field", cf), ("LSCM", ls)):
+                if not x.get("ok"):
+                    cells += [f"FAILED: {cell(str(x.get('error')))}", "", "", ""]
+                    vals[name] = (None, None, None)
+                    continue
+                lg, a_ = x.get("log") or {}, x.get("arap") or {}
+                it = a_.get("iterations")
+                conv = a_.get("converged")
+                cells += [lg.get("to_1pct", "–"), f"{it}" + ("*" if conv is False else ""),
+                          sci(a_.get("energy"), 6), fmt_t(x.get("wall"))]
+                if conv is False:
+                    notes.append(f"{name}: not converged in {INIT_MAX_IT}")
+                if x.get("note"):
+                    notes.append(f"{name}: {x['note']}")
+                vals[name] = (lg.get("to_1pct"), it, a_.get("energy"))
+            e1, e2 = vals["cross-field"][2], vals["LSCM"][2]
+            if e1 is not None and e2 is not None and max(abs(e1), abs(e2)) > 1e-12 \
+                    and abs(e1 - e2) > 1e-6 * max(abs(e1), abs(e2)):
+                notes.append(f"final energies differ by {abs(e1 - e2) / max(abs(e1), abs(e2)):.1e} (relative)")
+            row = head + cells + [ratio_txt(vals["LSCM"][0], vals["cross-field"][0]),
+                                  ratio_txt(vals["LSCM"][1], vals["cross-field"][1]),
+                                  f"≈ {INIT_PAPER_RATIO:g}×", cell("; ".join(notes))]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        return L
+
+    def report_external(self) -> list[str]:
+        L = ["## (g) MI-ARAP comparison: external cones vs ours", ""]
+        L.append("Paper section 7 (Figure 17; Table 1, D_MI vs D_final): ARAP on the cones of the mixed-integer "
+                 "method (MI-ARAP) gives a higher distortion than ARAP on our cones, in every instance. Here the "
+                 "external cone sets of /work/shared/external-cones (see its README.md) are imported with "
+                 "`cone-round import`, and our own cones are computed (cone-flatten, cone-round round) on the same "
+                 "mesh file; both then go through cross-field, arap-global, export and the evaluator as in (e) "
+                 "(OFF meshes are converted to OBJ, same vertex and face order, for the evaluator's `--input`). "
+                 "One run each; F, cones, distortion and flips from the PARM summary, \"seamless\" from the "
+                 f"evaluator at {g(SEAM_TOL)}. **Target: our mean d_T ≤ the imported cones' mean d_T.**")
+        L.append("")
+        hdr = ["cone set", "mesh", "F", "imported: cones", "mean d_T", "area-wt. d_T", "flipped", "seamless",
+               "ours: cones", "mean d_T", "area-wt. d_T", "flipped", "seamless", "ours ≤ imported", "notes"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|---|---:|" + "---:|" * 4 + "---|" + "---:|" * 4 + "---|---|---|")
+        for label, mesh, cones in EXTERNAL_CONES:
+            if (label, "imported") not in self.ext:
+                continue
+            F = None
+            cells, notes, means = [], [], {}
+            for mode in ("imported", "ours"):
+                x = self.ext.get((label, mode)) or {}
+                if not x.get("ok"):
+                    cells += [f"FAILED: {cell(str(x.get('error')))}", "", "", "", ""]
+                    notes.append(f"{mode}: failed")
+                    means[mode] = None
+                    continue
+                F = F or x.get("faces")
+                dist, ev = x.get("distortion") or {}, x.get("eval") or {}
+                if x.get("note"):
+                    notes.append(f"{mode}: {x['note']}")
+                sl = ("yes" if self.seamless(ev) else "**no**") if ev.get("ok") else "eval failed"
+                if not ev.get("ok"):
+                    notes.append(f"{mode}: {ev.get('error')}")
+                elif ev.get("flipped") != dist.get("flipped"):
+                    notes.append(f"{mode}: evaluator {ev.get('flipped')} flipped")
+                cells += [x.get("cones", "–"), fmt(dist.get("mean"), 4), fmt(dist.get("area_weighted"), 4),
+                          dist.get("flipped", "–"), sl]
+                means[mode] = dist.get("mean")
+            mi, ours = means.get("imported"), means.get("ours")
+            meets = "–" if mi is None and ours is None else ("✓" if mi is not None and ours is not None and ours <= mi else "✗")
+            row = [f"{cones}", mesh, F if F is not None else "–"] + cells + [meets, cell("; ".join(notes))]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        return L
+
+    STAGE_SHORT = {"mesh-io import": "import", "discrete-geometry": "geometry", "cone-flatten": "flatten",
+                   "cone-round round": "round", "cross-field": "cross-field", "arap-global": "arap",
+                   "export obj": "obj", "export glb": "glb"}
+
+    def report_times(self) -> list[str]:
+        L = ["## (h) Time targets: whole pipeline and arap-global", ""]
+        L.append("Whole pipeline: every process of the Makefile chain, run fresh into an empty folder (mesh-io "
+                 "import, discrete-geometry, cone-flatten, cone-round round, cross-field, arap-global, and the two "
+                 "exports of `make run`: `--obj`, then `--glb`); wall time summed over the processes, median of "
+                 f"{self.args.runs} runs (min–max over the runs); breakdown: median s per process. arap-global "
+                 "alone: on the cones and cross-field of those kitten runs, the Makefile's config with "
+                 f"`tolerance = {g(ARAP_ALONE['tolerance'])}`, median of {self.args.runs} runs. Peak MiB: max RSS over the processes. **Targets: whole pipeline fandisk ≤ "
+                 f"{PIPE_TIME_TARGETS['fandisk']:g} s, kitten ≤ {PIPE_TIME_TARGETS['kitten']:g} s; arap-global "
+                 f"alone on kitten (106K faces, tolerance {g(ARAP_ALONE['tolerance'])}) ≤ {ARAP_ALONE['target']:g} s.**")
+        L.append("")
+        hdr = ["measurement", "mesh", "F", "runs", "wall s (median)", "min–max s", "peak MiB", "breakdown",
+               "target s", "meets"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|---|---:|---:|---:|---:|---:|---|---:|---|")
+        for n in self.timed_meshes:
+            t = self.timed.get(n) or {}
+            tgt = PIPE_TIME_TARGETS.get(n)
+            head = ["whole pipeline", n, self.meta(n).get("F")]
+            if not t.get("ok"):
+                row = head + [len(t.get("runs", [])), f"FAILED: {cell(str(t.get('error', 'not run')))}", "", "", "",
+                              f"≤ {tgt:g}", "✗"]
+            else:
+                bd = ", ".join(f"{self.STAGE_SHORT.get(k, k)} {fmt_t(v)}" for k, v in t["stage"].items())
+                rss = t.get("rss_kb")
+                row = head + [len(t["runs"]), f"**{fmt_t(t['total'])}**", f"{fmt_t(t['min'])}–{fmt_t(t['max'])}",
+                              fmt(rss / 1024, 1) if rss else "–", bd, f"≤ {tgt:g}",
+                              "✓" if t["total"] <= tgt else "✗"]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        if self.arap_alone_on:
+            r = self.arap_alone or {}
+            n = ARAP_ALONE["mesh"]
+            head = [f"arap-global alone, tolerance {g(ARAP_ALONE['tolerance'])}", n, self.meta(n).get("F")]
+            if not r.get("ok"):
+                row = head + [len(r.get("walls", [])), f"FAILED: {cell(str(r.get('error', 'not run')))}", "", "", "",
+                              f"≤ {ARAP_ALONE['target']:g}", "✗"]
+            else:
+                a_, lg = r.get("arap") or {}, r.get("log") or {}
+                rss = r.get("rss_kb")
+                bd = (f"{a_.get('iterations')} iterations ({'converged' if a_.get('converged') else 'not converged'}"
+                      + (f", within 1% after {lg['to_1pct']}" if "to_1pct" in lg else "") + "), mean d_T "
+                      f"{fmt((r.get('distortion') or {}).get('mean'), 4)}"
+                      + (f"; {r['note']}" if r.get("note") else ""))
+                row = head + [len(r["walls"]), f"**{fmt_t(r['wall'])}**",
+                              f"{fmt_t(min(r['walls']))}–{fmt_t(max(r['walls']))}",
+                              fmt(rss / 1024, 1) if rss else "–", bd, f"≤ {ARAP_ALONE['target']:g}",
+                              "✓" if r["wall"] <= ARAP_ALONE["target"] else "✗"]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        return L
+
+    def pipeline_misses(self) -> list[str]:
+        miss = []
+        flipped = []
+        for n in self.param_meshes:
+            r = self.param.get(n) or {}
+            if not r.get("ok"):
+                miss.append(f"(e) {n}: pipeline failed ({r.get('error')})")
+                continue
+            ev, dist = r.get("eval") or {}, r.get("distortion") or {}
+            if not ev.get("ok"):
+                miss.append(f"(e) {n}: evaluator failed ({ev.get('error')})")
+            elif not self.seamless(ev):
+                miss.append(f"(e) {n}: not seamless to {g(SEAM_TOL)} (angle {sci(ev.get('angle_dev'))}, "
+                            f"length ratio {sci(ev.get('ratio_dev'))}, translation {sci(ev.get('translation_dev_rel'))})")
+            d_final = PAPER.get(n, {}).get("d_final")
+            if d_final is not None and (dist.get("mean") is None or dist["mean"] > d_final):
+                miss.append(f"(e) {n}: mean distortion {fmt(dist.get('mean'), 4)} > paper D_final {d_final:g}")
+            if dist.get("flipped"):
+                flipped.append(f"{n} {dist['flipped']}")
+        if flipped:
+            miss.append(f"(e) flipped triangles (goal 0) on {len(flipped)} of {len(self.param_meshes)} meshes: "
+                        + ", ".join(flipped))
+        for n in self.init_meshes:
+            for init in ("cross-field", "lscm"):
+                x = (self.init.get(n) or {}).get(init) or {}
+                if not x.get("ok"):
+                    miss.append(f"(f) {n}, {init} start: failed ({x.get('error')})")
+        for label, _, cones in EXTERNAL_CONES:
+            xs = {m: self.ext.get((label, m)) for m in ("imported", "ours")}
+            if xs["imported"] is None:
+                continue
+            for m, x in xs.items():
+                if not x.get("ok"):
+                    miss.append(f"(g) {cones}, {m} cones: failed ({x.get('error')})")
+            if all(x.get("ok") for x in xs.values()):
+                mi, ours = xs["imported"]["distortion"].get("mean"), xs["ours"]["distortion"].get("mean")
+                if mi is not None and ours is not None and ours > mi:
+                    miss.append(f"(g) {cones}: our mean distortion {ours:.4f} > imported cones' {mi:.4f}")
+        for n in self.timed_meshes:
+            t = self.timed.get(n) or {}
+            tgt = PIPE_TIME_TARGETS[n]
+            if not t.get("ok"):
+                miss.append(f"(h) {n}: whole pipeline failed ({t.get('error')})")
+            elif t["total"] > tgt:
+                miss.append(f"(h) {n}: whole pipeline {fmt_t(t['total'])} s > target {tgt:g} s")
+        if self.arap_alone_on:
+            r = self.arap_alone or {}
+            if not r.get("ok"):
+                miss.append(f"(h) arap-global alone on {ARAP_ALONE['mesh']}: failed ({r.get('error')})")
+            elif r["wall"] > ARAP_ALONE["target"]:
+                miss.append(f"(h) arap-global alone on {ARAP_ALONE['mesh']}: {fmt_t(r['wall'])} s > "
+                            f"target {ARAP_ALONE['target']:g} s")
+        return miss
 
     def report_misses(self) -> list[str]:
         L = ["## Targets missed", ""]
@@ -696,9 +1536,59 @@ class Bench:
                 r = self.results[n].get(mode)
                 if r is not None and not r.get("ok") and not (mode == "incremental" and n in self.quality):
                     miss.append(f"{n}: {mode} run failed ({r.get('error')})")
+        miss.extend(self.pipeline_misses())
         L.extend(f"- {x}" for x in miss) if miss else L.append("- none")
         L.append("")
         return L
+
+
+def scaling_svg(series, title: str) -> str:
+    """A log-log scatter plot with fitted lines as SVG text (no plotting library:
+    the benchmark script uses the standard library only). `series` is a list of
+    (label, colour, [(F, seconds)])."""
+    W, H, L, R, T, B = 720, 460, 70, 190, 40, 50
+    allp = [p for _, _, pts in series for p in pts if p[0] > 0 and p[1] > 0]
+    if len(allp) < 2:
+        return ""
+    lx = [math.log10(f) for f, _ in allp]
+    ly = [math.log10(t) for _, t in allp]
+    x0, x1 = math.floor(min(lx)), math.ceil(max(lx))
+    y0, y1 = math.floor(min(ly)), math.ceil(max(ly))
+    if x1 == x0:
+        x1 += 1
+    if y1 == y0:
+        y1 += 1
+    sx = lambda v: L + (v - x0) / (x1 - x0) * (W - L - R)
+    sy = lambda v: H - B - (v - y0) / (y1 - y0) * (H - T - B)
+    o = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="12">',
+         f'<rect width="{W}" height="{H}" fill="white"/>',
+         f'<text x="{W / 2}" y="22" text-anchor="middle" font-size="15">{title}</text>']
+    for d in range(x0, x1 + 1):
+        o.append(f'<line x1="{sx(d):.1f}" y1="{T}" x2="{sx(d):.1f}" y2="{H - B}" stroke="#ddd"/>')
+        o.append(f'<text x="{sx(d):.1f}" y="{H - B + 16}" text-anchor="middle">1e{d}</text>')
+    for d in range(y0, y1 + 1):
+        o.append(f'<line x1="{L}" y1="{sy(d):.1f}" x2="{W - R}" y2="{sy(d):.1f}" stroke="#ddd"/>')
+        o.append(f'<text x="{L - 6}" y="{sy(d) + 4:.1f}" text-anchor="end">1e{d} s</text>')
+    o.append(f'<text x="{(L + W - R) / 2}" y="{H - 12}" text-anchor="middle">faces</text>')
+    for i, (label, colour, pts) in enumerate(series):
+        pts = [p for p in pts if p[0] > 0 and p[1] > 0]
+        for f, t in pts:
+            o.append(f'<circle cx="{sx(math.log10(f)):.1f}" cy="{sy(math.log10(t)):.1f}" r="3.5" fill="{colour}"/>')
+        fit = loglog_fit(pts)
+        text = label
+        if fit:
+            k, a0, _ = fit
+            fa, fb = min(p[0] for p in pts), max(p[0] for p in pts)
+            ya = (a0 + k * math.log(fa)) / math.log(10)
+            yb = (a0 + k * math.log(fb)) / math.log(10)
+            o.append(f'<line x1="{sx(math.log10(fa)):.1f}" y1="{sy(ya):.1f}" x2="{sx(math.log10(fb)):.1f}" '
+                     f'y2="{sy(yb):.1f}" stroke="{colour}" stroke-width="1.5"/>')
+            text += f" (k = {k:.2f})"
+        y = T + 20 + 20 * i
+        o.append(f'<circle cx="{W - R + 14}" cy="{y - 4}" r="4" fill="{colour}"/>')
+        o.append(f'<text x="{W - R + 24}" y="{y}">{text}</text>')
+    o.append("</svg>")
+    return "\n".join(o) + "\n"
 
 
 def loglog_fit(pts):
@@ -733,7 +1623,16 @@ def main():
     ap.add_argument("--only", default=None, help="comma-separated mesh names (quick checks)")
     ap.add_argument("--no-naive", action="store_true")
     ap.add_argument("--no-literal", action="store_true")
+    ap.add_argument("--sections", default=",".join(ALL_SECTIONS),
+                    help="comma-separated sections to run and report (default: a,b,c,d,e,f,g,h)")
+    ap.add_argument("--with-igea", action="store_true", help="include large/igea_268k in (e)")
+    ap.add_argument("--evaluator", default="/work/shared/eval/evalparam.py", help="independent evaluator")
+    ap.add_argument("--external-cones", default="/work/shared/external-cones",
+                    help="folder with the external cone sets of (g)")
     args = ap.parse_args()
+    bad = set(x.strip() for x in args.sections.split(",") if x.strip()) - set(ALL_SECTIONS)
+    if bad:
+        ap.error(f"--sections: unknown {', '.join(sorted(bad))} (known: {','.join(ALL_SECTIONS)})")
     os.chdir(REPO)
     b = Bench(args)
     b.run()
