@@ -6,7 +6,9 @@ artifact with `incflat-inspect --json` (kind, schema, producer, config and the
 payload summary; checksums and digests are left out, and floats are rounded to
 6 significant digits with values below 1e-9 written as 0, so that round-off
 differences between CPUs do not matter), and compares the text with the
-committed snapshot in tests/snapshots/pipeline/<mesh>.txt.
+committed snapshot in tests/snapshots/pipeline/<mesh>.txt. Also checks the report
+pictures, that a second run gives byte-identical outputs, and that the report
+refuses mismatched artifacts.
 
     tools/e2e/pipeline_snapshot.py            # compare (exit 1 on a difference)
     tools/e2e/pipeline_snapshot.py --update   # rewrite the snapshots
@@ -16,6 +18,7 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
+import os
 import shutil
 import struct
 import subprocess
@@ -115,6 +118,21 @@ def main() -> int:
                 failed.append(m)
             else:
                 print(f"e2e: {m}: matches {snap.relative_to(REPO)}")
+        # Determinism: a second run of the first mesh (with another thread-count
+        # setting) gives byte-identical artifacts, OBJ and GLB.
+        m0 = MESHES[0]
+        again = work / "again"
+        env = dict(os.environ, RAYON_NUM_THREADS="1")
+        r = subprocess.run([args.make, "-s", "run", f"MESH=fixtures/meshes/{m0}.obj", f"OUT={again}"], cwd=REPO,
+                           capture_output=True, text=True, env=env)
+        names = [f"{a}.art" for a in ARTIFACTS] + ["param.obj", "param.glb"]
+        differ = [n for n in names if r.returncode != 0 or not (again / m0 / n).is_file()
+                  or (again / m0 / n).read_bytes() != (work / m0 / n).read_bytes()]
+        if differ:
+            print(f"e2e: rerun of {m0} differs in {differ} (exit {r.returncode}) {r.stderr}", file=sys.stderr)
+            failed.append("determinism")
+        else:
+            print(f"e2e: {m0}: a second run gives byte-identical {', '.join(names)}")
         # A report of mismatched artifacts is refused (exit 2) without output.
         if (work / "cube" / "mesh.art").is_file() and (work / "torus" / "param.art").is_file():
             bad = work / "bad-report"
