@@ -113,6 +113,15 @@ inspect: $(BIN)/incflat-inspect
 clean-out:
 	rm -rf $(OUT)
 
+# incflat vs xatlas (tools/compare/compare.py): every clean shared mesh, or
+# MESHES="fandisk elephant"; writes $(OUT)/compare/SUMMARY.md. Sets up
+# $(OUT)/compare-venv (numpy, scipy, xatlas) on first use.
+MESHES ?=
+COMPARE_ARGS ?=
+.PHONY: compare
+compare: build
+	python3 tools/compare/compare.py --out $(OUT)/compare --venv $(OUT)/compare-venv $(if $(strip $(MESHES)),--meshes "$(MESHES)") $(COMPARE_ARGS)
+
 # Benchmarks (tools/bench/bench.py): timing, candidates and scaling on the shared
 # meshes, run sequentially; writes BENCHMARKS.md. Takes about 6 min on 2 cores.
 BENCH_ARGS ?=

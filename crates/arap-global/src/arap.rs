@@ -425,88 +425,6 @@ fn iterate(
     Ok((iterations, false))
 }
 
-/// The largest step `a` in `(0, 1]` along `du` from `uv` that keeps every
-/// triangle's signed UV area positive, times 0.8 (1 if no triangle would invert).
-fn max_injective_step(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], du: &[c64]) -> f64 {
-    let mut step: f64 = 1.0;
-    for f in mesh.face_ids() {
-        let u = face_uv(mesh, space, uv, f);
-        let d = face_uv(mesh, space, du, f);
-        let (e1, e2) = (u[1] - u[0], u[2] - u[0]);
-        let (d1, d2) = (d[1] - d[0], d[2] - d[0]);
-        // 2 * area(a) = c0 + c1 a + c2 a^2.
-        let c0 = (e1.conj() * e2).im;
-        let c1 = (e1.conj() * d2 + d1.conj() * e2).im;
-        let c2 = (d1.conj() * d2).im;
-        if c0 <= 0.0 {
-            continue; // already inverted: not this search's business
-        }
-        // Smallest positive root of c2 a^2 + c1 a + c0.
-        let root = if c2.abs() < 1e-300 {
-            if c1 < 0.0 {
-                -c0 / c1
-            } else {
-                f64::INFINITY
-            }
-        } else {
-            let disc = c1 * c1 - 4.0 * c2 * c0;
-            if disc < 0.0 {
-                f64::INFINITY
-            } else {
-                let sq = disc.sqrt();
-                let q = -0.5 * (c1 + c1.signum() * sq);
-                let (r1, r2) = (q / c2, if q != 0.0 { c0 / q } else { f64::INFINITY });
-                [r1, r2].into_iter().filter(|&r| r > 0.0).fold(f64::INFINITY, f64::min)
-            }
-        };
-        if root <= 1.0 / 0.8 {
-            step = step.min(0.8 * root);
-        }
-    }
-    step
-}
-
-/// Local-global iterations that never invert a triangle: each global step is
-/// taken only as far as every triangle stays positively oriented. The global
-/// step's quadratic is convex and minimal at the full step, so a shorter step
-/// still lowers it: the energy keeps decreasing.
-fn iterate_injective(
-    ctx: &Ctx<'_>,
-    system: &System,
-    st: &mut State,
-    history: &mut Vec<f64>,
-    max_iterations: u32,
-    first_iteration: u32,
-) -> Result<(u32, bool), ArapError> {
-    let ones = vec![1.0; ctx.mesh.n_faces()];
-    let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
-    let mut iterations = 0;
-    while iterations < max_iterations {
-        iterations += 1;
-        let target = system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &ones, &rot));
-        let dx: Vec<c64> = target.iter().zip(&st.x).map(|(t, u)| t - u).collect();
-        let du = ctx.space.expand(&dx);
-        check_finite(&du, first_iteration + iterations)?;
-        let a = max_injective_step(ctx.mesh, ctx.space, &st.uv, &du);
-        for (x, d) in st.x.iter_mut().zip(&dx) {
-            *x += d * a;
-        }
-        st.uv = ctx.space.expand(&st.x);
-        let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
-        let change = (energy - e) / e.max(f64::MIN_POSITIVE);
-        energy = e;
-        rot = r;
-        history.push(e);
-        if change.abs() < ctx.cfg.tolerance || e <= 1e-20 * ctx.total_area {
-            return Ok((iterations, true));
-        }
-    }
-    Ok((iterations, false))
-}
-
-/// At most this many fold-free iterations after a successful flip repair.
-const RELAX_ITERATIONS: u32 = 30;
-
 struct Ctx<'a> {
     mesh: &'a ManifoldMesh,
     space: &'a SeamlessSpace,
@@ -562,10 +480,11 @@ pub fn solve(
     };
     check_finite(&st.uv, 0)?;
     let mut history = vec![energy_and_rotations(mesh, space, &frames, &st.uv).0];
-    let (mut iterations, mut converged) = iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?;
+    let (mut iterations, converged) = iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?;
     // Flip repair (see the `untangle` module): penalty rounds until no triangle
-    // is inverted, then local-global iterations whose global step stops short
-    // of inverting any triangle.
+    // is inverted. (Local-global iterations afterwards, with the step cut short
+    // of any inversion, pull the repaired triangles back towards zero area:
+    // the ARAP minimum is folded. So the repaired map is the result.)
     let mut repair = Vec::new();
     let mut flipped = flipped_faces(mesh, space, &frames, &st.uv);
     let folded = |uv: &[c64]| -> usize {
@@ -608,18 +527,6 @@ pub fn solve(
         });
         flipped = now;
         mu *= 10.0;
-        if flipped.is_empty() {
-            let (it, conv) = iterate_injective(
-                &ctx,
-                &system,
-                &mut st,
-                &mut history,
-                cfg.max_iterations.min(RELAX_ITERATIONS),
-                iterations,
-            )?;
-            iterations += it;
-            converged = conv;
-        }
     }
     let uv = st.uv;
     Ok(ArapResult {

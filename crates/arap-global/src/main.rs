@@ -16,7 +16,7 @@ use incflat_stage::{note, StageError};
 /// seam's rotation k pi/2 plus one translation per seam chain), starts from one
 /// global step with the cross-field rotations (or from seamless LSCM), and runs
 /// local-global ARAP iterations with one factorization, optionally followed by
-/// flip repair (reweighting flipped triangles, then fold-free iterations).
+/// flip repair (an inversion penalty minimized until no triangle is flipped).
 /// Components are laid out
 /// side by side. Writes the PARM artifact: UVs per wedge, the wedge of every
 /// corner, per-face distortion min_R ||J - R||, the energy history and a
@@ -96,7 +96,7 @@ fn main() -> ExitCode {
         let m = &p.metrics;
         note(&format!(
             "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
-             {:.1}% below 0.2, {} flipped ({} cones folded); {} cones, {} seam edges, seam residual {:.1e}",
+             {:.1}% below 0.2, {} flipped ({} cones folded), min det J {:.2e}; {} cones, {} seam edges, seam residual {:.1e}",
             p.result.iterations,
             if p.result.converged { "converged" } else { "not converged" },
             arap_global::arap::iterations_within(&p.result.energy_history, 0.01),
@@ -107,6 +107,7 @@ fn main() -> ExitCode {
             100.0 * m.fraction_below_0_2,
             m.flipped,
             m.folded_cones,
+            m.min_det,
             m.n_cones,
             m.n_seam_edges,
             m.max_seam_residual

@@ -24,6 +24,7 @@ pub fn metrics(
     let mut dist = Vec::with_capacity(mesh.n_faces());
     let (mut sum, mut wsum, mut area, mut uv_area, mut energy, mut max, mut below, mut flipped) =
         (0.0, 0.0, 0.0, 0.0, 0.0, 0.0f64, 0usize, 0u64);
+    let mut min_det = f64::INFINITY;
     for f in mesh.face_ids() {
         let b = 3 * f.index();
         let u = [uv[cw[b] as usize], uv[cw[b + 1] as usize], uv[cw[b + 2] as usize]];
@@ -38,6 +39,7 @@ pub fn metrics(
         max = max.max(d);
         below += usize::from(d < 0.2);
         let det = al.norm_sqr() - be.norm_sqr();
+        min_det = min_det.min(det);
         uv_area += fr.area * det;
         if det.is_nan() || det <= 0.0 {
             flipped += 1;
@@ -86,6 +88,7 @@ pub fn metrics(
                 .fold(0.0, f64::max),
             folded_cones: errors.iter().filter(|&&e| e > 1e-6).count() as u64,
             area_ratio: uv_area / area.max(f64::MIN_POSITIVE),
+            min_det,
         },
     ))
 }

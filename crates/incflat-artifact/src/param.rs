@@ -50,6 +50,9 @@ pub mod v1 {
         pub folded_cones: u64,
         /// Total UV area over total 3D area.
         pub area_ratio: f64,
+        /// Smallest `det J` (UV area over 3D area) of a triangle; negative when a
+        /// triangle is flipped, near 0 when one is nearly collapsed.
+        pub min_det: f64,
     }
 
     /// The PARM payload.
@@ -102,7 +105,8 @@ impl Summary for v1::Param {
             (
                 "distortion".into(),
                 json!({"mean": m.mean_distortion, "area_weighted": m.area_weighted_distortion,
-                       "max": m.max_distortion, "below_0_2": m.fraction_below_0_2, "flipped": m.flipped}),
+                       "max": m.max_distortion, "below_0_2": m.fraction_below_0_2, "flipped": m.flipped,
+                       "min_det": m.min_det}),
             ),
             (
                 "seams".into(),
