@@ -122,6 +122,15 @@ COMPARE_ARGS ?=
 compare: build
 	python3 tools/compare/compare.py --out $(OUT)/compare --venv $(OUT)/compare-venv $(if $(strip $(MESHES)),--meshes "$(MESHES)") $(COMPARE_ARGS)
 
+# Corpus run (tools/corpus/corpus.py): make run on every mesh of ../shared/meshes,
+# each under a timeout; writes out/corpus/CORPUS.md and corpus.json and fails
+# on a crash, timeout, bad or partial output. About 2 min; large/ only with
+# CORPUS_ARGS=--with-large (+40 s); CI runs CORPUS_ARGS=--small (small/ and dirty/).
+CORPUS_ARGS ?=
+.PHONY: corpus
+corpus: build
+	python3 tools/corpus/corpus.py $(CORPUS_ARGS)
+
 # Benchmarks (tools/bench/bench.py): timing, candidates and scaling on the shared
 # meshes, run sequentially; writes BENCHMARKS.md. Takes about 6 min on 2 cores.
 BENCH_ARGS ?=

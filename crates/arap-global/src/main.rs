@@ -96,7 +96,7 @@ fn main() -> ExitCode {
         let m = &p.metrics;
         note(&format!(
             "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
-             {:.1}% below 0.2, {} flipped ({} cones folded), min det J {:.2e}; {} cones, {} seam edges, seam residual {:.1e}",
+             {:.1}% below 0.2, {} flipped, {} cones folded, {} branch points, min det J {:.2e}; {} cones, {} seam edges, seam residual {:.1e}",
             p.result.iterations,
             if p.result.converged { "converged" } else { "not converged" },
             arap_global::arap::iterations_within(&p.result.energy_history, 0.01),
@@ -107,6 +107,7 @@ fn main() -> ExitCode {
             100.0 * m.fraction_below_0_2,
             m.flipped,
             m.folded_cones,
+            m.branch_points,
             m.min_det,
             m.n_cones,
             m.n_seam_edges,

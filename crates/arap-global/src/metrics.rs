@@ -87,6 +87,17 @@ pub fn metrics(
                 .map(|e| (e - TAU * (e / TAU).round()).abs())
                 .fold(0.0, f64::max),
             folded_cones: errors.iter().filter(|&&e| e > 1e-6).count() as u64,
+            branch_points: {
+                let regular: Vec<(VertexId, i32)> = mesh
+                    .vertices()
+                    .filter(|&v| !mesh.is_boundary_vertex(v) && !cones.iter().any(|c| c.0 == v))
+                    .map(|v| (v, 0))
+                    .collect();
+                cone_angle_errors(mesh, space, &regular, uv)
+                    .iter()
+                    .filter(|&&e| e > 1e-6)
+                    .count() as u64
+            },
             area_ratio: uv_area / area.max(f64::MIN_POSITIVE),
             min_det,
         },

@@ -33,6 +33,12 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
             "{}: cone angle errors {errs:?}",
             fx.file
         );
+        assert_eq!(
+            (mt.folded_cones, mt.branch_points, mt.flipped),
+            (0, 0, 0),
+            "{}",
+            fx.file
+        );
         // Monotone up to round-off (1e-20 per unit area: distortion 1e-10).
         let area = discrete_geometry::Geometry::new(&m, &p).unwrap().total_area();
         let h = &r.result.energy_history;

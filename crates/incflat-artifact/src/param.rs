@@ -48,6 +48,10 @@ pub mod v1 {
         /// multiple of `2 pi`: the fan around the cone realizes its angle with an
         /// inverted (folded) triangle.
         pub folded_cones: u64,
+        /// Interior vertices that are not cones but whose UV angle sum is not
+        /// `2 pi` (a multiple of it, since the seams impose the rotation): branch
+        /// points where the map wraps around a vertex more than once.
+        pub branch_points: u64,
         /// Total UV area over total 3D area.
         pub area_ratio: f64,
         /// Smallest `det J` (UV area over 3D area) of a triangle; negative when a
@@ -112,7 +116,7 @@ impl Summary for v1::Param {
                 "seams".into(),
                 json!({"edges": m.n_seam_edges, "length": m.seam_length, "max_residual": m.max_seam_residual,
                        "cones": m.n_cones, "max_cone_angle_error": m.max_cone_angle_error,
-                       "folded_cones": m.folded_cones}),
+                       "folded_cones": m.folded_cones, "branch_points": m.branch_points}),
             ),
         ]
     }
