@@ -131,6 +131,15 @@ CORPUS_ARGS ?=
 corpus: build
 	python3 tools/corpus/corpus.py $(CORPUS_ARGS)
 
+# Mutation fuzzing of every reader of untrusted bytes (tests/tests/fuzz.rs; stable
+# Rust, no cargo-fuzz): `make test` runs a quick pass, `make fuzz` a longer one.
+FUZZ_SECONDS ?= 60
+FUZZ_SEED    ?= 0
+.PHONY: fuzz
+fuzz:
+	INCFLAT_FUZZ_SECONDS=$(FUZZ_SECONDS) INCFLAT_FUZZ_SEED=$(FUZZ_SEED) $(if $(FUZZ_ONLY),INCFLAT_FUZZ_ONLY=$(FUZZ_ONLY),) \
+		$(CARGO) test --release --locked -p incflat-e2e --test fuzz fuzz_readers -- --nocapture
+
 # Benchmarks (tools/bench/bench.py): timing, candidates and scaling on the shared
 # meshes, run sequentially; writes BENCHMARKS.md. Takes about 6 min on 2 cores.
 BENCH_ARGS ?=

@@ -32,6 +32,10 @@ use crate::raw::{RawMesh, ReadError};
 /// unsupported instead of exhausting memory.
 pub const MAX_GLTF_ELEMENTS: usize = 1 << 27;
 
+/// Largest accessor without a buffer view (all zeros but its sparse entries):
+/// such an accessor costs memory, not file bytes, so its bound is much lower.
+pub const MAX_DATALESS_ELEMENTS: usize = 1 << 20;
+
 /// Parses a `.glb` file or a `.gltf` file whose buffers are all embedded
 /// (`data:` URIs). A `.gltf` with external buffer files needs
 /// [`read_gltf_path`].
@@ -410,9 +414,11 @@ fn read_accessor(acc: &gltf::Accessor, buffers: &[Cow<[u8]>], ctx: &str) -> Resu
             }
         }
         None => {
-            if count > MAX_GLTF_ELEMENTS {
+            // Zeros (plus sparse entries) cost memory without costing file bytes:
+            // keep them far below MAX_GLTF_ELEMENTS.
+            if count > MAX_DATALESS_ELEMENTS {
                 return Err(ReadError::Unsupported(format!(
-                    "{ctx}: accessor without data of {count} elements"
+                    "{ctx}: accessor without a buffer view of {count} elements (at most {MAX_DATALESS_ELEMENTS})"
                 )));
             }
             out = vec![0.0; count * dims];

@@ -99,8 +99,9 @@ pub fn parse_rawfield(bytes: &[u8]) -> Result<RawField, ImportError> {
         ));
     };
     let per = 3 * n as usize;
-    let mut vectors = Vec::with_capacity(count);
-    let mut face_lines = Vec::with_capacity(count);
+    // The header's count is untrusted: never allocate more than the file holds.
+    let mut vectors = Vec::with_capacity(count.min(lines.len()));
+    let mut face_lines = Vec::with_capacity(count.min(lines.len()));
     for &(ln, line) in &lines[1..] {
         let nums: Option<Vec<f64>> = line.split_whitespace().map(|t| t.parse::<f64>().ok()).collect();
         let nums = match nums {

@@ -45,7 +45,8 @@ pub(super) fn parse_sings(bytes: &[u8]) -> Result<Vec<Entry>, ImportError> {
     })?;
     let count =
         usize::try_from(count).map_err(|_| malformed(l0, header, "the singularity count must not be negative"))?;
-    let mut entries = Vec::with_capacity(count);
+    // The header's count is untrusted: never allocate more than the file holds.
+    let mut entries = Vec::with_capacity(count.min(lines.len()));
     for &(ln, line) in &lines[1..] {
         let (vertex, index) = two_ints(line)
             .ok_or_else(|| malformed(ln, line, "expected two integers `vertex index` separated by whitespace"))?;
