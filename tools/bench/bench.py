@@ -820,8 +820,9 @@ class Bench:
         pipe = self.pipe(name, self.mesh_file(name))
         out = {"cones": pipe.get("cones")}
         for init in ("cross-field", "lscm"):
+            # The paper's comparison is of local-global iterations.
             cfg = self.derived_arap_cfg(f"arap-{init}-tight.toml", init=init, tolerance=INIT_TOL,
-                                        max_iterations=INIT_MAX_IT)
+                                        max_iterations=INIT_MAX_IT, method="local-global")
             out[init] = self.arap(pipe, cfg, f"param-{init}-tight.art", 1, f"{name} (init {init})")
         self.init[name] = out
         return out
@@ -1302,7 +1303,7 @@ class Bench:
     def report_init(self) -> list[str]:
         L = ["## (f) ARAP initialization: cross-field vs LSCM start", ""]
         L.append("arap-global on the cones and cross-field of (e) (the same artifacts for both starts), with "
-                 f"the Makefile's config but `init` = `\"cross-field\"` or `\"lscm\"`, `tolerance = {g(INIT_TOL)}`, "
+                 f"the Makefile's config but `method = \"local-global\"`, `init` = `\"cross-field\"` or `\"lscm\"`, `tolerance = {g(INIT_TOL)}`, "
                  f"`max_iterations = {INIT_MAX_IT}`; one run each: iterations until "
                  "the energy is within 1% of that run's final energy (arap-global's stderr line), total "
                  "iterations (* = not converged), final energy (PARM summary, Σ area · d_T²) and the wall time "

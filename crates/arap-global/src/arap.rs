@@ -64,12 +64,27 @@ impl Init {
     }
 }
 
+/// How the ARAP energy is minimized from the start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Local-global iterations (Liu et al. 2008), the paper's choice.
+    LocalGlobal,
+    /// Repair the start's inverted triangles, then minimize the ARAP energy plus
+    /// the inversion penalty of `untangle` by L-BFGS (preconditioned by the
+    /// global matrix): the map stays in the start's fold class, so far fewer
+    /// cone fans fold than with local-global, whose minimum folds them.
+    FoldAware,
+}
+
 /// Options of the local-global iteration.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ArapConfig {
     /// Initialization.
     pub init: Init,
+    /// Minimization after the start.
+    pub method: Method,
     /// Stop when `(E_prev - E) / E` falls below this.
     pub tolerance: f64,
     /// At most this many local-global iterations (also per repair round).
@@ -85,6 +100,7 @@ impl Default for ArapConfig {
     fn default() -> Self {
         ArapConfig {
             init: Init::CrossField,
+            method: Method::FoldAware,
             tolerance: 1e-5,
             max_iterations: 300,
             flip_repair_rounds: 4,
@@ -425,6 +441,69 @@ fn iterate(
     Ok((iterations, false))
 }
 
+/// [`Method::FoldAware`]: penalty rounds on the start's inverted triangles (as
+/// in the flip repair), then L-BFGS on the ARAP energy plus the inversion
+/// penalty until its relative decrease per iteration falls below a tenth of the
+/// tolerance (L-BFGS steps are smaller than local-global ones). Pushes the ARAP
+/// energy after every L-BFGS step.
+fn fold_aware(
+    ctx: &Ctx<'_>,
+    system: &System,
+    st: &mut State,
+    history: &mut Vec<f64>,
+) -> Result<(u32, bool), ArapError> {
+    let (mesh, space, frames, cfg) = (ctx.mesh, ctx.space, ctx.frames, ctx.cfg);
+    let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
+    let unfolded = |x: &[c64]| flipped_faces(mesh, space, frames, &space.expand(x)).is_empty();
+    let never = |_: &[c64]| false;
+    let mut mu = cfg.flip_penalty;
+    let mut iterations = 0;
+    for _ in 0..cfg.flip_repair_rounds {
+        if flipped_faces(mesh, space, frames, &st.uv).is_empty() {
+            break;
+        }
+        let mut x = st.x.clone();
+        let m = crate::untangle::lbfgs(
+            mesh,
+            space,
+            frames,
+            &mut x,
+            mu,
+            cfg.max_iterations,
+            1e-9,
+            &precondition,
+            &unfolded,
+            None,
+        );
+        iterations += m.iterations;
+        *st = State::new(space, x);
+        check_finite(&st.uv, iterations)?;
+        history.push(energy_and_rotations(mesh, space, frames, &st.uv).0);
+        mu *= 10.0;
+    }
+    // An exact isometry (energy at round-off level) has nothing to minimize.
+    if energy_and_rotations(mesh, space, frames, &st.uv).0 <= 1e-20 * ctx.total_area {
+        return Ok((iterations, true));
+    }
+    let mut x = st.x.clone();
+    let m = crate::untangle::lbfgs(
+        mesh,
+        space,
+        frames,
+        &mut x,
+        mu,
+        cfg.max_iterations,
+        0.1 * cfg.tolerance,
+        &precondition,
+        &never,
+        Some(history),
+    );
+    iterations += m.iterations;
+    *st = State::new(space, x);
+    check_finite(&st.uv, iterations)?;
+    Ok((iterations, m.iterations < cfg.max_iterations))
+}
+
 struct Ctx<'a> {
     mesh: &'a ManifoldMesh,
     space: &'a SeamlessSpace,
@@ -480,7 +559,10 @@ pub fn solve(
     };
     check_finite(&st.uv, 0)?;
     let mut history = vec![energy_and_rotations(mesh, space, &frames, &st.uv).0];
-    let (mut iterations, converged) = iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?;
+    let (mut iterations, converged) = match cfg.method {
+        Method::LocalGlobal => iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?,
+        Method::FoldAware => fold_aware(&ctx, &system, &mut st, &mut history)?,
+    };
     // Flip repair (see the `untangle` module): penalty rounds until no triangle
     // is inverted. (Local-global iterations afterwards, with the step cut short
     // of any inversion, pull the repaired triangles back towards zero area:
@@ -511,6 +593,7 @@ pub fn solve(
             1e-9,
             &precondition,
             &unfolded,
+            None,
         );
         st = State::new(space, x);
         check_finite(&st.uv, iterations + m.iterations)?;

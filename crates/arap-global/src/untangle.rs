@@ -104,7 +104,8 @@ pub(crate) struct Minimized {
 /// L-BFGS (memory 8) on `F(., mu)` from `x`, with `precondition(g)` as the
 /// initial inverse Hessian; stops after `max_iterations`, when a line search
 /// fails, when the relative decrease falls below `tolerance`, or when `done(x)`
-/// (checked every 5 iterations).
+/// (checked every 5 iterations). With `arap_history`, pushes the ARAP energy
+/// (the objective without penalty) after every step.
 pub(crate) fn lbfgs(
     mesh: &ManifoldMesh,
     space: &SeamlessSpace,
@@ -115,6 +116,7 @@ pub(crate) fn lbfgs(
     tolerance: f64,
     precondition: &dyn Fn(&[c64]) -> Vec<c64>,
     done: &dyn Fn(&[c64]) -> bool,
+    mut arap_history: Option<&mut Vec<f64>>,
 ) -> Minimized {
     const MEMORY: usize = 8;
     let mut g = Vec::new();
@@ -143,6 +145,11 @@ pub(crate) fn lbfgs(
         let d: Vec<c64> = r.iter().map(|v| -v).collect();
         let slope = re_dot(&g, &d);
         if slope >= 0.0 {
+            // Not a descent direction: retry once without memory; at a
+            // stationary point (zero gradient) there is nothing to do.
+            if hist.is_empty() {
+                break;
+            }
             hist.clear();
             continue;
         }
@@ -174,6 +181,9 @@ pub(crate) fn lbfgs(
         *x = trial;
         g = g_new;
         value = v;
+        if let Some(h) = arap_history.as_deref_mut() {
+            h.push(objective(mesh, space, frames, x, 0.0, None));
+        }
         if decrease < tolerance || (iterations % 5 == 0 && done(x)) {
             break;
         }

@@ -19,6 +19,16 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
         let cones = pipeline_cones(&m, &p);
         let s = setup(&m, &p, cones.clone());
         let r = run(&m, &p, &s, &ArapConfig::default());
+        // The local-global iteration's energy never increases.
+        let lg = run(
+            &m,
+            &p,
+            &s,
+            &ArapConfig {
+                method: arap_global::arap::Method::LocalGlobal,
+                ..ArapConfig::default()
+            },
+        );
         let mt = &r.metrics;
         assert!(
             r.result.uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
@@ -41,7 +51,7 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
         );
         // Monotone up to round-off (1e-20 per unit area: distortion 1e-10).
         let area = discrete_geometry::Geometry::new(&m, &p).unwrap().total_area();
-        let h = &r.result.energy_history;
+        let h = &lg.result.energy_history;
         for w in h.windows(2) {
             assert!(
                 w[1] <= w[0] * (1.0 + 1e-12) + 1e-20 * area,
@@ -98,14 +108,16 @@ fn two_components_are_laid_out_without_overlap() {
     assert!(r.metrics.max_seam_residual < 1e-10);
 }
 
-/// Flip repair on a shared mesh whose ARAP minimum folds two cone fans
+/// Folds on a shared mesh whose local-global ARAP minimum folds two cone fans
 /// (torus_4k: two cones of index -1 at nearly flat vertices, one fan with an
-/// inverted triangle, one closed to pi/2 with an inverted sliver): without the
-/// repair there are flipped triangles; with it (the default) none, the seams
-/// and cone angles (mod 2 pi) still exact, the reflex fan opened, and the
-/// distortion about the same. Skipped when `../shared/meshes` is missing.
+/// inverted triangle, one closed to pi/2 next to a branch point): local-global
+/// without repair has flipped triangles and folded cones; local-global with the
+/// flip repair has no flipped triangle; the default fold-aware minimization has
+/// neither flips nor folded cones nor branch points, with about the same
+/// distortion. Seams and cone angles (mod 2 pi) stay exact throughout.
+/// Skipped when `../shared/meshes` is missing.
 #[test]
-fn flip_repair_unfolds_the_cone_fans_of_torus_4k() {
+fn cone_fans_of_torus_4k_do_not_fold() {
     let shared = std::env::var_os("INCFLAT_SHARED")
         .map(std::path::PathBuf::from)
         .unwrap_or_else(|| incflat_testkit::fixtures_dir().join("../../../shared"));
@@ -117,23 +129,35 @@ fn flip_repair_unfolds_the_cone_fans_of_torus_4k() {
     let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
     let (m, p) = (c.mesh, incflat_mesh::VertexData::from_vec(c.positions));
     let s = setup(&m, &p, pipeline_cones(&m, &p));
-    let off = ArapConfig {
-        flip_repair_rounds: 0,
+    let lg = ArapConfig {
+        method: arap_global::arap::Method::LocalGlobal,
         ..ArapConfig::default()
     };
-    let plain = run(&m, &p, &s, &off);
+    let plain = run(
+        &m,
+        &p,
+        &s,
+        &ArapConfig {
+            flip_repair_rounds: 0,
+            ..lg
+        },
+    );
     assert!(
         plain.metrics.flipped > 0 && plain.metrics.folded_cones > 0,
         "{:?}",
         plain.metrics
     );
     assert!(plain.result.repair.is_empty());
-    let fixed = run(&m, &p, &s, &ArapConfig::default());
-    let mt = &fixed.metrics;
-    assert_eq!(mt.flipped, 0, "{mt:?}");
-    assert!(mt.folded_cones < plain.metrics.folded_cones, "{mt:?}");
-    assert!(mt.max_seam_residual < 1e-10 && mt.max_cone_angle_error < 1e-9, "{mt:?}");
-    assert!(!fixed.result.repair.is_empty());
+    let repaired = run(&m, &p, &s, &lg);
+    assert_eq!(repaired.metrics.flipped, 0, "{:?}", repaired.metrics);
+    assert!(!repaired.result.repair.is_empty());
+    let fold_aware = run(&m, &p, &s, &ArapConfig::default());
+    for r in [&repaired, &fold_aware] {
+        let mt = &r.metrics;
+        assert!(mt.max_seam_residual < 1e-10 && mt.max_cone_angle_error < 1e-9, "{mt:?}");
+    }
+    let mt = &fold_aware.metrics;
+    assert_eq!((mt.flipped, mt.folded_cones, mt.branch_points), (0, 0, 0), "{mt:?}");
     assert!(
         mt.mean_distortion < 1.05 * plain.metrics.mean_distortion,
         "{} vs {}",
