@@ -43,6 +43,7 @@ use faer::{Col, Side};
 use incflat_mesh::{ComponentId, FaceData, FaceId, ManifoldMesh, VertexData, VertexId};
 
 use crate::seamless::{SeamlessSpace, Unknown};
+use discrete_geometry::vec3::{cross, dot, sub};
 
 /// How ARAP is started.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -141,20 +142,6 @@ pub struct Frame {
     pub area: f64,
     /// `1/2 cot` of the corner opposite edge `(i+1, i+2)`, for corner `i`.
     pub half_cot: [f64; 3],
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// The frames of all faces.

@@ -25,6 +25,7 @@ use discrete_geometry::{chain_holonomy, GeneratorLoop, Geometry, TreeCotree};
 use incflat_mesh::{EdgeData, EdgeId, FaceData, FaceId, Idx, ManifoldMesh, VertexData, VertexId};
 
 use crate::seams::SeamRotations;
+use discrete_geometry::vec3::{cross, dot, sub};
 
 /// A cross-field: one angle per face.
 #[derive(Clone, Debug)]
@@ -44,20 +45,6 @@ pub enum FieldError {
     /// The transport angles cannot be made consistent with the holonomies.
     #[error("cross-field: {0}")]
     Inconsistent(String),
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
 }
 
 /// Angle of `d` (in the plane of face `f`) from the face's reference direction,

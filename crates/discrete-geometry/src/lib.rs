@@ -28,6 +28,7 @@ pub mod geometry;
 pub mod holonomy;
 pub mod laplacian;
 pub mod tree_cotree;
+pub mod vec3;
 
 pub use cut::{cut_graph, cut_mesh, CutComponentTopology, CutMesh};
 pub use generators::{check_face_chain, generator_loops, ChainError, GeneratorLoop, LoopKind};

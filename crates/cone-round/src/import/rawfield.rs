@@ -31,22 +31,10 @@ use std::f64::consts::{PI, TAU};
 use incflat_mesh::{EdgeData, FaceData, FaceId, HalfedgeId, Idx, VertexId};
 
 use super::{text_lines, trim_trailing_blank, ConeSource, Ctx, ImportError, ImportedCones, Location};
+use discrete_geometry::vec3::{cross, dot, sub};
 
 type V3 = [f64; 3];
 
-fn sub(a: V3, b: V3) -> V3 {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn dot(a: V3, b: V3) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: V3, b: V3) -> V3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
 fn norm(a: V3) -> f64 {
     dot(a, a).sqrt()
 }
