@@ -313,19 +313,13 @@ fn combine(space: &SeamlessSpace, terms: &[(usize, c64)], out: &mut Vec<(u32, c6
     *out = merged;
 }
 
-/// The right-hand side `P^H b(R)` of the global step, faces weighted by `weight`.
-fn global_rhs(
-    mesh: &ManifoldMesh,
-    space: &SeamlessSpace,
-    frames: &FaceData<Frame>,
-    weight: &[f64],
-    rot: &[c64],
-) -> Vec<c64> {
+/// The right-hand side `P^H b(R)` of the global step.
+fn global_rhs(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, rot: &[c64]) -> Vec<c64> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut b = vec![c64::new(0.0, 0.0); space.n_wedges()];
     for f in mesh.face_ids() {
         let fr = &frames[f];
-        let r = rot[f.index()] * weight[f.index()];
+        let r = rot[f.index()];
         for c in 0..3 {
             let (i, j) = ((c + 1) % 3, (c + 2) % 3);
             let beta = r * (fr.x[i] - fr.x[j]) * fr.half_cot[c];
@@ -336,13 +330,8 @@ fn global_rhs(
     space.project(&b)
 }
 
-/// `H = P^H L_w P`, the global step's matrix with face weights, factorized.
-fn global_system(
-    mesh: &ManifoldMesh,
-    space: &SeamlessSpace,
-    frames: &FaceData<Frame>,
-    weight: &[f64],
-) -> Result<System, ArapError> {
+/// `H = P^H L P`, the global step's matrix, factorized.
+fn global_system(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>) -> Result<System, ArapError> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut trip = Vec::with_capacity(12 * mesh.n_faces());
     let mut q = Vec::new();
@@ -355,7 +344,7 @@ fn global_system(
                 (cw[3 * f.index() + j] as usize, c64::new(-1.0, 0.0)),
             ];
             combine(space, &terms, &mut q);
-            push_outer(&mut trip, &q, fr.half_cot[c] * weight[f.index()]);
+            push_outer(&mut trip, &q, fr.half_cot[c]);
         }
     }
     System::new(space.n_unknowns(), &trip)
@@ -404,14 +393,13 @@ fn iterate(
     max_iterations: u32,
     first_iteration: u32,
 ) -> Result<(u32, bool), ArapError> {
-    let ones = vec![1.0; ctx.mesh.n_faces()];
     let (mut energy, mut rot) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
     let mut iterations = 0;
     while iterations < max_iterations {
         iterations += 1;
         *st = State::new(
             ctx.space,
-            system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &ones, &rot)),
+            system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &rot)),
         );
         check_finite(&st.uv, first_iteration + iterations)?;
         let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
@@ -428,25 +416,26 @@ fn iterate(
     Ok((iterations, false))
 }
 
-/// [`Method::FoldAware`]: penalty rounds on the start's inverted triangles (as
-/// in the flip repair), then L-BFGS on the ARAP energy plus the inversion
-/// penalty until its relative decrease per iteration falls below a tenth of the
-/// tolerance (L-BFGS steps are smaller than local-global ones). Pushes the ARAP
-/// energy after every L-BFGS step.
-fn fold_aware(
+/// Penalty rounds (see the `untangle` module): while triangles are inverted, at
+/// most `flip_repair_rounds` times, L-BFGS on the ARAP energy plus `mu` times the
+/// inversion penalty until nothing is inverted, `mu` starting at `flip_penalty`
+/// and growing tenfold per round. Pushes the ARAP energy after each round;
+/// returns the rounds and the `mu` a further round would use.
+fn unflip_rounds(
     ctx: &Ctx<'_>,
     system: &System,
     st: &mut State,
     history: &mut Vec<f64>,
-) -> Result<(u32, bool), ArapError> {
+    iterations: &mut u32,
+) -> Result<(Vec<RepairRound>, f64), ArapError> {
     let (mesh, space, frames, cfg) = (ctx.mesh, ctx.space, ctx.frames, ctx.cfg);
     let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
     let unfolded = |x: &[c64]| flipped_faces(mesh, space, frames, &space.expand(x)).is_empty();
-    let never = |_: &[c64]| false;
+    let mut rounds = Vec::new();
+    let mut flipped = flipped_faces(mesh, space, frames, &st.uv);
     let mut mu = cfg.flip_penalty;
-    let mut iterations = 0;
     for _ in 0..cfg.flip_repair_rounds {
-        if flipped_faces(mesh, space, frames, &st.uv).is_empty() {
+        if flipped.is_empty() {
             break;
         }
         let mut x = st.x.clone();
@@ -462,16 +451,48 @@ fn fold_aware(
             &unfolded,
             None,
         );
-        iterations += m.iterations;
         *st = State::new(space, x);
-        check_finite(&st.uv, iterations)?;
-        history.push(energy_and_rotations(mesh, space, frames, &st.uv).0);
+        *iterations += m.iterations;
+        check_finite(&st.uv, *iterations)?;
+        let now = flipped_faces(mesh, space, frames, &st.uv);
+        let e = energy_and_rotations(mesh, space, frames, &st.uv).0;
+        history.push(e);
+        rounds.push(RepairRound {
+            flipped_before: flipped.len(),
+            iterations: m.iterations,
+            flipped_after: now.len(),
+            energy_after: e,
+            folded_cones_after: crate::metrics::cone_angle_errors(mesh, space, ctx.cones, &st.uv)
+                .iter()
+                .filter(|&&e| e > 1e-6)
+                .count(),
+        });
+        flipped = now;
         mu *= 10.0;
     }
+    Ok((rounds, mu))
+}
+
+/// [`Method::FoldAware`]: penalty rounds on the start's inverted triangles (as
+/// in the flip repair), then L-BFGS on the ARAP energy plus the inversion
+/// penalty until its relative decrease per iteration falls below a tenth of the
+/// tolerance (L-BFGS steps are smaller than local-global ones). Pushes the ARAP
+/// energy after every L-BFGS step.
+fn fold_aware(
+    ctx: &Ctx<'_>,
+    system: &System,
+    st: &mut State,
+    history: &mut Vec<f64>,
+) -> Result<(u32, bool), ArapError> {
+    let (mesh, space, frames, cfg) = (ctx.mesh, ctx.space, ctx.frames, ctx.cfg);
+    let mut iterations = 0;
+    let (_, mu) = unflip_rounds(ctx, system, st, history, &mut iterations)?;
     // An exact isometry (energy at round-off level) has nothing to minimize.
     if energy_and_rotations(mesh, space, frames, &st.uv).0 <= 1e-20 * ctx.total_area {
         return Ok((iterations, true));
     }
+    let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
+    let never = |_: &[c64]| false;
     let mut x = st.x.clone();
     let m = crate::untangle::lbfgs(
         mesh,
@@ -495,6 +516,7 @@ struct Ctx<'a> {
     mesh: &'a ManifoldMesh,
     space: &'a SeamlessSpace,
     frames: &'a FaceData<Frame>,
+    cones: &'a [(VertexId, i32)],
     cfg: &'a ArapConfig,
     total_area: f64,
 }
@@ -532,15 +554,15 @@ pub fn solve(
         mesh,
         space,
         frames: &frames,
+        cones,
         cfg,
         total_area: frames.iter().map(|f| f.area).sum(),
     };
-    let ones = vec![1.0; mesh.n_faces()];
-    let system = global_system(mesh, space, &frames, &ones)?;
+    let system = global_system(mesh, space, &frames)?;
     let mut st = match cfg.init {
         Init::CrossField => {
             let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
-            State::new(space, system.solve(&global_rhs(mesh, space, &frames, &ones, &rot)))
+            State::new(space, system.solve(&global_rhs(mesh, space, &frames, &rot)))
         }
         Init::Lscm => State::new(space, lscm(mesh, positions, space, &frames)?),
     };
@@ -554,50 +576,7 @@ pub fn solve(
     // is inverted. (Local-global iterations afterwards, with the step cut short
     // of any inversion, pull the repaired triangles back towards zero area:
     // the ARAP minimum is folded. So the repaired map is the result.)
-    let mut repair = Vec::new();
-    let mut flipped = flipped_faces(mesh, space, &frames, &st.uv);
-    let folded = |uv: &[c64]| -> usize {
-        crate::metrics::cone_angle_errors(mesh, space, cones, uv)
-            .iter()
-            .filter(|&&e| e > 1e-6)
-            .count()
-    };
-    let mut mu = cfg.flip_penalty;
-    for _ in 0..cfg.flip_repair_rounds {
-        if flipped.is_empty() {
-            break;
-        }
-        let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
-        let mut x = st.x.clone();
-        let unfolded = |x: &[c64]| flipped_faces(mesh, space, &frames, &space.expand(x)).is_empty();
-        let m = crate::untangle::lbfgs(
-            mesh,
-            space,
-            &frames,
-            &mut x,
-            mu,
-            cfg.max_iterations,
-            1e-9,
-            &precondition,
-            &unfolded,
-            None,
-        );
-        st = State::new(space, x);
-        check_finite(&st.uv, iterations + m.iterations)?;
-        iterations += m.iterations;
-        let now = flipped_faces(mesh, space, &frames, &st.uv);
-        let e = energy_and_rotations(mesh, space, &frames, &st.uv).0;
-        history.push(e);
-        repair.push(RepairRound {
-            flipped_before: flipped.len(),
-            iterations: m.iterations,
-            flipped_after: now.len(),
-            energy_after: e,
-            folded_cones_after: folded(&st.uv),
-        });
-        flipped = now;
-        mu *= 10.0;
-    }
+    let (repair, _) = unflip_rounds(&ctx, &system, &mut st, &mut history, &mut iterations)?;
     let uv = st.uv;
     Ok(ArapResult {
         uv,

@@ -14,14 +14,15 @@ use incflat_stage::{note, StageError};
 /// Cuts the mesh along the seams of the XFLD artifact, restricts the per-wedge
 /// UVs to the seamless ones (the two sides of every seam differ exactly by the
 /// seam's rotation k pi/2 plus one translation per seam chain), starts from one
-/// global step with the cross-field rotations (or from seamless LSCM), and runs
-/// local-global ARAP iterations with one factorization, optionally followed by
-/// flip repair (an inversion penalty minimized until no triangle is flipped).
-/// Components are laid out
-/// side by side. Writes the PARM artifact: UVs per wedge, the wedge of every
+/// global step with the cross-field rotations (or from seamless LSCM), and
+/// minimizes the ARAP energy with one factorization: by default fold-aware
+/// (the start's inverted triangles repaired, then L-BFGS on ARAP plus an
+/// inversion penalty), or with the paper's local-global iterations; a flip
+/// repair (the same penalty) runs where triangles are still inverted.
+/// Components are laid out side by side. Writes the PARM artifact: UVs per wedge, the wedge of every
 /// corner, per-face distortion min_R ||J - R||, the energy history and a
 /// summary (mean and area-weighted distortion, fraction below 0.2, max, flips,
-/// cones, seam length, seam residual). `mesh-io export` turns it into OBJ/GLB.
+/// folded cones, branch points, min det J, cones, seam length, seam residual). `mesh-io export` turns it into OBJ/GLB.
 ///
 /// Exit codes: 0 success; 1 I/O error; 2 invalid input (bad or mismatched
 /// artifacts, inconsistent seam rotations, invalid config); 3 numerical failure.
@@ -37,8 +38,9 @@ struct Args {
     /// The XFLD artifact of the same mesh (cross-field).
     #[arg(long)]
     field: PathBuf,
-    /// A TOML config (fields: init = "cross-field" | "lscm", tolerance,
-    /// max_iterations, flip_repair_rounds, flip_weight).
+    /// A TOML config (fields: init = "cross-field" | "lscm", method =
+    /// "fold-aware" | "local-global", tolerance, max_iterations,
+    /// flip_repair_rounds, flip_penalty).
     #[arg(long)]
     config: Option<PathBuf>,
     /// The PARM artifact to write.
