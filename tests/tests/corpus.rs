@@ -20,7 +20,6 @@ fn expected_error(name: &str) -> Option<&'static str> {
     Some(match name {
         "beetle_sutherland" | "bunny_trimesh" | "degenerated" | "fan3" => "NonManifoldEdge",
         "cow_nmvertex" | "hourglass_ico" | "teapot" => "NonManifoldVertex",
-        "capsule_degenerate" => "ZeroArea",
         "moebius" => "NonOrientable",
         _ => return None,
     })
@@ -101,14 +100,41 @@ fn shared_corpus_topology_and_errors() {
                         assert_eq!(u64::from(topo[0].genus), g, "{name}: genus");
                     }
                 }
+                let zero_area = c
+                    .findings
+                    .iter()
+                    .find(|f| f.code == "zero-area-faces")
+                    .map_or(0, |f| f.count);
+                let want = if name == "capsule_degenerate" { 200 } else { 0 };
+                assert_eq!(zero_area, want, "{name}: zero-area faces reported");
                 check_geometry(name, &c);
             }
         }
     }
     assert!(n_ok >= 30, "only {n_ok} meshes loaded");
-    // capsule_degenerate is an unwelded closed capsule: welding repairs it.
+    // capsule_degenerate's 200 zero-area faces load (reported; the stages
+    // mollify), or are an error naming the first one's line when asked.
     let capsule = root.join("meshes/dirty/capsule_degenerate.obj");
-    let c = clean(&read_path(&capsule).unwrap().raw, &CleanOptions { weld: true }).unwrap();
+    let strict = CleanOptions {
+        reject_zero_area: true,
+        ..Default::default()
+    };
+    let e = clean(&read_path(&capsule).unwrap().raw, &strict).unwrap_err();
+    assert_eq!(variant(&e), "ZeroArea", "{e}");
+    assert!(
+        e.to_string().contains("line ") && e.to_string().contains("try --weld"),
+        "{e}"
+    );
+    // It is an unwelded closed capsule: welding repairs it.
+    let capsule = root.join("meshes/dirty/capsule_degenerate.obj");
+    let c = clean(
+        &read_path(&capsule).unwrap().raw,
+        &CleanOptions {
+            weld: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     let t = c.mesh.component_topology();
     assert_eq!((t.len(), t[0].euler_characteristic, t[0].n_boundary_loops), (1, 2, 0));
 }

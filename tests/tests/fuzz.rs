@@ -355,7 +355,14 @@ fn cone_meshes() -> Vec<ConeMesh> {
     .map(|&(name, file, weld)| {
         let bytes = std::fs::read(root().join("fixtures/meshes").join(file)).unwrap();
         let raw = mesh_io::obj::read_obj(&bytes).unwrap();
-        let c = mesh_io::clean(&raw, &CleanOptions { weld }).unwrap();
+        let c = mesh_io::clean(
+            &raw,
+            &CleanOptions {
+                weld,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         ConeMesh {
             name,
             positions: VertexData::from_vec(c.positions),
@@ -412,7 +419,14 @@ fn mesh_target(format: InputFormat, input: &[u8]) -> Outcome {
     };
     let mut accepted = false;
     for weld in [false, true] {
-        let (cleaned, payload) = match mesh_io::import(&read, "fuzz-input", &CleanOptions { weld }) {
+        let (cleaned, payload) = match mesh_io::import(
+            &read,
+            "fuzz-input",
+            &CleanOptions {
+                weld,
+                ..Default::default()
+            },
+        ) {
             Ok(x) => x,
             Err(e) => {
                 black_box(e.to_string());

@@ -2,8 +2,11 @@
 //!
 //! # Per-triangle quantities
 //! Face `f = [v0, v1, v2]` is laid out isometrically in its own frame, the
-//! first edge along the real axis: `x0 = 0`, `x1 = |p1 - p0|`, `x2` in the upper
-//! half plane (counter-clockwise). Every real-linear map of the plane is
+//! first edge along the real axis: `x0 = 0`, `x1 = l0`, `x2` in the upper
+//! half plane (counter-clockwise), from the intrinsic edge lengths of
+//! `discrete_geometry::Geometry::mollified` (the Euclidean lengths, unless the
+//! mesh has near-degenerate triangles; then every length is longer by the
+//! mollification's `eps` and every frame has positive area). Every real-linear map of the plane is
 //! `z -> alpha z + beta conj(z)`; the Jacobian `J_f` of the map from the frame to
 //! the UVs `u0, u1, u2` solves `u_j - u_0 = alpha e_j + beta conj(e_j)` for the
 //! two edges `e_j = x_j - x_0`. Then `||J||_F^2 = 2 (|alpha|^2 + |beta|^2)`,
@@ -43,7 +46,7 @@ use faer::{Col, Side};
 use incflat_mesh::{ComponentId, FaceData, FaceId, ManifoldMesh, VertexData, VertexId};
 
 use crate::seamless::{SeamlessSpace, Unknown};
-use discrete_geometry::vec3::{cross, dot, sub};
+use discrete_geometry::vec3::{dot, sub};
 
 /// How ARAP is started.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -119,6 +122,9 @@ pub enum ArapError {
         /// The face.
         face: FaceId,
     },
+    /// The positions do not fit the mesh (count, non-finite coordinate).
+    #[error("{0}")]
+    Geometry(#[from] discrete_geometry::GeometryError),
     /// The configuration is invalid.
     #[error("invalid ARAP configuration: {0}")]
     Config(String),
@@ -144,23 +150,25 @@ pub struct Frame {
     pub half_cot: [f64; 3],
 }
 
-/// The frames of all faces.
+/// The frames of all faces, from the mollified intrinsic metric: with the
+/// lengths `l_i = |v_i v_{i+1}|` and area `A` (Heron), `x1 = l0` and
+/// `x2 = ((l0^2 + l2^2 - l1^2) / (2 l0), 2 A / l0)`.
 pub fn frames(mesh: &ManifoldMesh, positions: &VertexData<[f64; 3]>) -> Result<FaceData<Frame>, ArapError> {
+    let geom = discrete_geometry::Geometry::mollified(mesh, positions)?;
+    let (lengths, areas) = (geom.edge_lengths(), geom.face_areas());
     mesh.face_ids()
         .map(|f| {
-            let [a, b, c] = mesh.face_vertices(f);
-            let (e1, e2) = (sub(positions[b], positions[a]), sub(positions[c], positions[a]));
-            let l1 = dot(e1, e1).sqrt();
-            let n = cross(e1, e2);
-            let twice_area = dot(n, n).sqrt();
-            let ok = l1 > 0.0 && twice_area > 1e-300 && twice_area.is_finite();
+            let hs = mesh.face_halfedges(f);
+            let [l0, l1, l2] = hs.map(|h| lengths[h.edge()]);
+            let twice_area = 2.0 * areas[f];
+            let ok = l0 > 0.0 && twice_area > 1e-300 && twice_area.is_finite();
             if !ok {
                 return Err(ArapError::Degenerate { face: f });
             }
             let x = [
                 c64::new(0.0, 0.0),
-                c64::new(l1, 0.0),
-                c64::new(dot(e2, e1) / l1, twice_area / l1),
+                c64::new(l0, 0.0),
+                c64::new((l0 * l0 + l2 * l2 - l1 * l1) / (2.0 * l0), twice_area / l0),
             ];
             let mut half_cot = [0.0; 3];
             for i in 0..3 {

@@ -80,7 +80,8 @@ fn main() -> ExitCode {
             &cfg,
         )
         .map_err(|e| match e {
-            ParamError::Seams(_) | ParamError::Arap(ArapError::Config(_) | ArapError::Degenerate { .. }) => {
+            ParamError::Seams(_)
+            | ParamError::Arap(ArapError::Config(_) | ArapError::Degenerate { .. } | ArapError::Geometry(_)) => {
                 StageError::input(e)
             }
             ParamError::Arap(_) => StageError::numerical(e),

@@ -203,7 +203,7 @@ pub fn flatten_with_progress(
             cfg.increment, cfg.initial_threshold
         )));
     }
-    let geom = discrete_geometry::Geometry::new(mesh, positions)?;
+    let geom = discrete_geometry::Geometry::mollified(mesh, positions)?;
     let weights = geom.cotan_weights()?;
     let problems = problem::local_problems(mesh, weights, geom.vertex_areas_barycentric(), geom.vertex_curvatures())
         .map_err(|e| FlattenError::Problem(e.to_string()))?;

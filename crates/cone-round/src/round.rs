@@ -204,7 +204,7 @@ pub fn round_candidates(
             expected: mesh.n_vertices(),
         });
     }
-    let geom = Geometry::new(mesh, positions)?;
+    let geom = Geometry::mollified(mesh, positions)?;
     let problems = problems(mesh, &geom)?;
     let topo = mesh.component_topology();
     let mut is_cand = vec![false; mesh.n_vertices()];
@@ -414,7 +414,7 @@ pub fn metric_for_cones(
     cones: &[(VertexId, i32)],
     cfg: &RoundConfig,
 ) -> Result<RoundedCones, RoundError> {
-    let geom = Geometry::new(mesh, positions)?;
+    let geom = Geometry::mollified(mesh, positions)?;
     let problems = problems(mesh, &geom)?;
     let topo = mesh.component_topology();
     let mut k_of = vec![0i32; mesh.n_vertices()];
@@ -514,7 +514,7 @@ pub fn round_loops(
     phi: &VertexData<f64>,
     generators: &[GeneratorLoop],
 ) -> Result<(Vec<LoopRounding>, HolonomyMetric), RoundError> {
-    let geom = Geometry::new(mesh, positions)?;
+    let geom = Geometry::mollified(mesh, positions)?;
     let lengths = scale_lengths(mesh, geom.edge_lengths(), phi);
     let (angles, metric) = match corner_angles_from_lengths(mesh, &lengths) {
         Ok(a) => (a, HolonomyMetric::ScaledLengths),

@@ -22,10 +22,11 @@ use faer::{Col, Side};
 use std::f64::consts::{FRAC_PI_2, TAU};
 
 use discrete_geometry::{chain_holonomy, GeneratorLoop, Geometry, TreeCotree};
-use incflat_mesh::{EdgeData, EdgeId, FaceData, FaceId, Idx, ManifoldMesh, VertexData, VertexId};
+use incflat_mesh::{
+    CornerData, CornerId, EdgeData, EdgeId, FaceData, FaceId, HalfedgeId, Idx, ManifoldMesh, VertexData, VertexId,
+};
 
 use crate::seams::SeamRotations;
-use discrete_geometry::vec3::{cross, dot, sub};
 
 /// A cross-field: one angle per face.
 #[derive(Clone, Debug)]
@@ -47,28 +48,43 @@ pub enum FieldError {
     Inconsistent(String),
 }
 
-/// Angle of `d` (in the plane of face `f`) from the face's reference direction,
-/// counter-clockwise about its normal.
-fn angle_in_face(mesh: &ManifoldMesh, p: &VertexData<[f64; 3]>, f: FaceId, d: [f64; 3]) -> f64 {
-    let [a, b, c] = mesh.face_vertices(f);
-    let e1 = sub(p[b], p[a]);
-    let n = cross(e1, sub(p[c], p[a]));
-    let perp = cross(n, e1); // in the plane, 90 degrees counter-clockwise from e1 (up to scale)
-    let (x, y) = (dot(d, e1) / dot(e1, e1).sqrt(), dot(d, perp) / dot(perp, perp).sqrt());
-    y.atan2(x)
+/// Direction of halfedge `h` in its face's frame (counter-clockwise from the
+/// reference direction `v0 -> v1`), intrinsically from the corner angles
+/// `a_i`: the halfedges of a triangle turn by the exterior angles, so
+/// `h0` is at `0`, `h1 = v1 -> v2` at `pi - a1` and `h2 = v2 -> v0` at
+/// `2 pi - a1 - a2 = pi + a0`. (With the extrinsic angles of a non-degenerate
+/// triangle this is the angle of the 3D edge vector about the face normal.)
+fn halfedge_direction(mesh: &ManifoldMesh, angles: &CornerData<f64>, f: FaceId, h: HalfedgeId) -> f64 {
+    let hs = mesh.face_halfedges(f);
+    let a = |i: usize| angles[CornerId(3 * f.0 + i as u32)];
+    match hs.iter().position(|&x| x == h) {
+        Some(1) => std::f64::consts::PI - a(1),
+        Some(2) => std::f64::consts::PI + a(0),
+        _ => 0.0,
+    }
 }
 
-/// The transport angle `kappa_e` of every interior edge (0 on boundary edges).
-pub fn transport_angles(mesh: &ManifoldMesh, positions: &VertexData<[f64; 3]>) -> EdgeData<f64> {
+/// The transport angle `kappa_e` of every interior edge (0 on boundary edges),
+/// from the intrinsic corner angles (the mollified metric of every stage).
+pub fn transport_angles(mesh: &ManifoldMesh, angles: &CornerData<f64>) -> EdgeData<f64> {
+    use std::f64::consts::{PI, TAU};
     mesh.edges()
         .map(|e| {
             let h = mesh.edge_halfedge(e);
             let (f0, f1) = mesh.edge_faces(e);
             let Some(f1) = f1 else { return 0.0 };
-            let d = sub(positions[mesh.tip(h)], positions[mesh.tail(h)]);
-            let k = angle_in_face(mesh, positions, f1, d) - angle_in_face(mesh, positions, f0, d);
+            // Angle of d = tail(h) -> tip(h) in face f: h's direction if h is in f,
+            // its twin's plus pi otherwise.
+            let alpha = |f: FaceId| {
+                if mesh.face(h) == Some(f) {
+                    halfedge_direction(mesh, angles, f, h)
+                } else {
+                    halfedge_direction(mesh, angles, f, h.twin()) + PI
+                }
+            };
+            let k = alpha(f1) - alpha(f0);
             // Wrap to (-pi, pi].
-            (k + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+            (k + PI).rem_euclid(TAU) - PI
         })
         .collect()
 }
@@ -96,7 +112,8 @@ pub fn cross_field(
     loop_k: &[i32],
 ) -> Result<CrossField, FieldError> {
     let nf = mesh.n_faces();
-    let kappa = transport_angles(mesh, positions);
+    let geom = Geometry::mollified(mesh, positions).map_err(|e| FieldError::Inconsistent(e.to_string()))?;
+    let kappa = transport_angles(mesh, geom.corner_angles());
     let mut c: EdgeData<f64> = mesh
         .edges()
         .map(|e| {
@@ -108,7 +125,7 @@ pub fn cross_field(
                 }
         })
         .collect();
-    fix_representatives(mesh, positions, tc, generators, cones, loop_k, &mut c)?;
+    fix_representatives(mesh, &geom, tc, generators, cones, loop_k, &mut c)?;
     let mut trip = Vec::with_capacity(4 * mesh.n_edges() + nf);
     let mut rhs = vec![0.0; nf];
     for e in mesh.edges() {
@@ -164,14 +181,13 @@ fn shared_edge(mesh: &ManifoldMesh, f: FaceId, g: FaceId) -> Option<(EdgeId, boo
 /// to its target exactly (see [`cross_field`]).
 fn fix_representatives(
     mesh: &ManifoldMesh,
-    positions: &VertexData<[f64; 3]>,
+    geom: &Geometry<'_>,
     tc: &TreeCotree,
     generators: &[GeneratorLoop],
     cones: &[(VertexId, i32)],
     loop_k: &[i32],
     c: &mut EdgeData<f64>,
 ) -> Result<(), FieldError> {
-    let geom = Geometry::new(mesh, positions).map_err(|e| FieldError::Inconsistent(e.to_string()))?;
     let mut cone_k = vec![0i32; mesh.n_vertices()];
     for &(v, k) in cones {
         cone_k[v.index()] = k;

@@ -20,7 +20,7 @@ pub fn compute(
     mesh: &ManifoldMesh,
     positions: &VertexData<[f64; 3]>,
 ) -> Result<(dto::Geometry, Vec<GeneratorLoop>), crate::GeometryError> {
-    let geom = Geometry::new(mesh, positions)?;
+    let geom = Geometry::mollified(mesh, positions)?;
     let tc = crate::tree_cotree(mesh, geom.edge_lengths());
     let generators = crate::generator_loops(mesh, &tc);
     Ok((to_payload(&geom, &tc, &generators), generators))

@@ -15,8 +15,9 @@
 //!
 //! For a corner with opposite length `a` and adjacent lengths `b, c`, let
 //! `d = b^2 + c^2 - a^2 = 2 b c cos(theta)` and `4A = 2 b c sin(theta)`. Then
-//! - `theta = atan2(4A, d)` (accurate for small, right and near-straight angles;
-//!   never NaN). In a zero-area triangle the angles are `0` or `pi`, `pi/2` for the
+//! - `theta = atan2(4A, d)` (accurate for small, right and near-straight angles
+//!   of well-shaped triangles; never NaN). In slivers, where `d` cancels, the
+//!   angle comes from Kahan's needle-safe formula instead (`kahan_angle`). In a zero-area triangle the angles are `0` or `pi`, `pi/2` for the
 //!   two corners next to a zero-length edge, and `pi/3` when all lengths are 0, so
 //!   the three angles always sum to `pi`;
 //! - `cot(theta) = d / (4A)` (undefined, hence an error, when `A = 0`).
@@ -45,6 +46,21 @@
 //! `l_ij exp((phi_i + phi_j) / 2)` ([`scale_lengths`]). To first order the
 //! curvature of the scaled metric is `K + L phi` with the positive semidefinite
 //! cotangent Laplacian of [`crate::laplacian`].
+//!
+//! **Intrinsic mollification** (Sharp & Crane 2020, "A Laplacian for
+//! nonmanifold triangle meshes", section 4.5): slivers, caps and zero-area
+//! faces make cotangents huge or undefined. With a tolerance
+//! `delta = MOLLIFY_DELTA_REL * (mean edge length)`, let
+//! `eps = max over corners of max(0, delta - (l_j + l_k - l_i))`, where `l_i`
+//! is the edge opposite the corner and `l_j, l_k` the adjacent ones; adding
+//! `eps` to *every* edge length makes every triangle satisfy the triangle
+//! inequality with margin at least `delta` (each margin grows by exactly `eps`),
+//! so every intrinsic triangle has positive area and finite cotangents. The
+//! connectivity is unchanged, so a map computed on the mollified metric is a
+//! map of the input triangles. `eps = 0` (nothing changes) on a mesh whose
+//! triangles all have margin `>= delta`: of the shared corpus only meshes with
+//! caps of about 179 degrees or more or zero-area faces are touched.
+//! [`Geometry::mollified`] is the geometry every pipeline stage uses.
 
 use std::cell::OnceCell;
 use std::f64::consts::PI;
@@ -154,7 +170,9 @@ impl Triangle {
         })
     }
 
-    /// Interior angle at corner `i`.
+    /// Interior angle at corner `i`: `atan2(4A, d_i)`, Kahan's formula for
+    /// slivers (see [`kahan_angle`]), the module docs' conventions for
+    /// zero-area triangles.
     #[inline]
     fn angle(&self, i: usize) -> f64 {
         if self.area == 0.0 {
@@ -164,8 +182,17 @@ impl Triangle {
             if self.d[i] == 0.0 {
                 return PI / 2.0;
             }
+            return (4.0 * self.area).atan2(self.d[i]);
         }
-        (4.0 * self.area).atan2(self.d[i])
+        // Well-shaped triangles (every angle above about 0.6 degrees): the
+        // atan2 form, accurate there. Slivers: Kahan's formula, which stays
+        // accurate where the cosine term cancels.
+        let sum_sq = self.l[0] * self.l[0] + self.l[1] * self.l[1] + self.l[2] * self.l[2];
+        if 4.0 * self.area >= SLIVER_RATIO * sum_sq {
+            (4.0 * self.area).atan2(self.d[i])
+        } else {
+            kahan_angle(self.l[i], self.l[(i + 2) % 3], self.l[(i + 1) % 3])
+        }
     }
 
     /// `cot` of the angle at corner `i`; `None` for a zero-area triangle.
@@ -190,6 +217,34 @@ impl Triangle {
         let lk = self.l[k];
         (li * li * self.d[k] + lk * lk * self.d[j]) / (32.0 * self.area)
     }
+}
+
+/// A triangle with `4 A < SLIVER_RATIO (l0^2 + l1^2 + l2^2)` is a sliver
+/// (4A / sum l^2 is sqrt(3)/3 for an equilateral triangle).
+const SLIVER_RATIO: f64 = 1e-2;
+
+/// The angle opposite `c` between sides `x` and `y`, accurate to a few ulps
+/// even for needles and caps (W. Kahan, "Miscalculating area and angles of a
+/// needle-like triangle", 2014): with `a >= b` the two adjacent sides,
+/// `mu = c - (a - b)` if `b >= c`, else `b - (a - c)`, and
+/// `C = 2 atan(sqrt(((a - b) + c) mu / ((a + (b + c)) ((a - c) + b))))`.
+/// (`atan2(4A, b^2 + c^2 - a^2)` loses about `1e-10` rad at the right angles
+/// of a needle with a `1e-6` short side, from the cancellation in the cosine
+/// term.) The parentheses matter. Only for lengths satisfying the triangle
+/// inequality; a violation is clamped to 0 or pi.
+#[inline]
+fn kahan_angle(x: f64, y: f64, c: f64) -> f64 {
+    let (a, b) = if x >= y { (x, y) } else { (y, x) };
+    let mu = if b >= c { c - (a - b) } else { b - (a - c) };
+    let num = ((a - b) + c) * mu;
+    let den = (a + (b + c)) * ((a - c) + b);
+    if num <= 0.0 {
+        return 0.0;
+    }
+    if den <= 0.0 {
+        return PI;
+    }
+    2.0 * (num / den).sqrt().atan()
 }
 
 #[inline]
@@ -228,6 +283,50 @@ fn for_each_triangle(
         each(f, &t)?;
     }
     Ok(())
+}
+
+/// Default relative mollification tolerance: `delta = MOLLIFY_DELTA_REL *
+/// (mean edge length)` (the value Sharp & Crane suggest).
+pub const MOLLIFY_DELTA_REL: f64 = 1e-6;
+
+/// What intrinsic mollification did (see the module docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Mollification {
+    /// The margin `delta` every triangle inequality holds with afterwards.
+    pub delta: f64,
+    /// The length `eps` added to every edge (0: the lengths are unchanged).
+    pub epsilon: f64,
+    /// Faces whose margin was below `delta` before.
+    pub faces: usize,
+}
+
+/// Intrinsic mollification of edge lengths (see the module docs): returns the
+/// lengths with `eps` added to every edge and what was done. `delta_rel <= 0`,
+/// a mesh without edges or all-zero lengths leave the lengths unchanged.
+pub fn mollify_lengths(mesh: &ManifoldMesh, lengths: &EdgeData<f64>, delta_rel: f64) -> (EdgeData<f64>, Mollification) {
+    let n = lengths.len().max(1) as f64;
+    let mut mean = CompensatedSum::default();
+    lengths.iter().for_each(|&l| mean.add(l));
+    let delta = delta_rel.max(0.0) * mean.value() / n;
+    let (mut epsilon, mut faces) = (0.0f64, 0usize);
+    if delta > 0.0 {
+        for f in mesh.face_ids() {
+            let l = face_lengths(mesh, lengths, f);
+            let short = (0..3)
+                .map(|i| delta - (l[(i + 1) % 3] + l[(i + 2) % 3] - l[i]))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if short > 0.0 {
+                faces += 1;
+                epsilon = epsilon.max(short);
+            }
+        }
+    }
+    let out = if epsilon > 0.0 {
+        lengths.iter().map(|&l| l + epsilon).collect()
+    } else {
+        lengths.clone()
+    };
+    (out, Mollification { delta, epsilon, faces })
 }
 
 /// Euclidean edge lengths `|p_tip - p_tail|` from vertex positions.
@@ -446,6 +545,7 @@ pub fn scale_lengths(mesh: &ManifoldMesh, lengths: &EdgeData<f64>, phi: &VertexD
 pub struct Geometry<'m> {
     mesh: &'m ManifoldMesh,
     positions: &'m VertexData<[f64; 3]>,
+    mollification: Mollification,
     edge_lengths: OnceCell<EdgeData<f64>>,
     corner_angles: OnceCell<CornerData<f64>>,
     face_areas: OnceCell<FaceData<f64>>,
@@ -473,6 +573,7 @@ impl<'m> Geometry<'m> {
         Ok(Self {
             mesh,
             positions,
+            mollification: Mollification::default(),
             edge_lengths: OnceCell::new(),
             corner_angles: OnceCell::new(),
             face_areas: OnceCell::new(),
@@ -481,6 +582,24 @@ impl<'m> Geometry<'m> {
             vertex_curvatures: OnceCell::new(),
             cotan_weights: OnceCell::new(),
         })
+    }
+
+    /// Like [`Geometry::new`], but every intrinsic quantity (lengths, angles,
+    /// areas, curvature, cotangent weights) comes from the mollified edge
+    /// lengths ([`mollify_lengths`] with [`MOLLIFY_DELTA_REL`]): the geometry of
+    /// every pipeline stage. Identical to [`Geometry::new`] when no triangle is
+    /// close to degenerate; positive areas and finite cotangents otherwise.
+    pub fn mollified(mesh: &'m ManifoldMesh, positions: &'m VertexData<[f64; 3]>) -> Result<Self, GeometryError> {
+        let mut g = Self::new(mesh, positions)?;
+        let (lengths, m) = mollify_lengths(mesh, &edge_lengths_from_positions(mesh, positions), MOLLIFY_DELTA_REL);
+        g.mollification = m;
+        let _ = g.edge_lengths.set(lengths);
+        Ok(g)
+    }
+
+    /// What mollification did (all zero for [`Geometry::new`]).
+    pub fn mollification(&self) -> Mollification {
+        self.mollification
     }
 
     /// The mesh.
@@ -497,7 +616,8 @@ impl<'m> Geometry<'m> {
         Triangle::new_clamped(face_lengths(self.mesh, self.edge_lengths(), f))
     }
 
-    /// Euclidean edge lengths.
+    /// Edge lengths: Euclidean, plus the mollification's `eps` for
+    /// [`Geometry::mollified`].
     pub fn edge_lengths(&self) -> &EdgeData<f64> {
         self.edge_lengths
             .get_or_init(|| edge_lengths_from_positions(self.mesh, self.positions))

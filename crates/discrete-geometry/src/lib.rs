@@ -34,8 +34,9 @@ pub use cut::{cut_graph, cut_mesh, CutComponentTopology, CutMesh};
 pub use generators::{check_face_chain, generator_loops, ChainError, GeneratorLoop, LoopKind};
 pub use geometry::{
     corner_angles_from_lengths, cotan_weights_from_angles, cotan_weights_from_lengths, edge_lengths_from_positions,
-    face_areas_from_lengths, gauss_bonnet_residuals, scale_lengths, total_curvature_per_component,
-    vertex_areas_mixed_voronoi_from_lengths, vertex_curvatures_from_angles, Geometry, GeometryError,
+    face_areas_from_lengths, gauss_bonnet_residuals, mollify_lengths, scale_lengths, total_curvature_per_component,
+    vertex_areas_mixed_voronoi_from_lengths, vertex_curvatures_from_angles, Geometry, GeometryError, Mollification,
+    MOLLIFY_DELTA_REL,
 };
 pub use holonomy::chain_holonomy;
 pub use laplacian::{apply_laplacian, cotan_laplacian, mass_matrix};

@@ -261,3 +261,58 @@ fn scale_invariance_of_angles() {
         assert!((l2[e] - 0.7f64.exp() * g.edge_lengths()[e]).abs() < 1e-13);
     }
 }
+
+#[test]
+fn mollification_leaves_good_meshes_alone_and_fixes_degenerate_faces() {
+    use discrete_geometry::{mollify_lengths, Mollification, MOLLIFY_DELTA_REL};
+    // Good triangles: eps = 0 and the lengths are bit-identical.
+    for t in test_meshes() {
+        let g = Geometry::new(&t.mesh, &t.pos).unwrap();
+        let m = Geometry::mollified(&t.mesh, &t.pos).unwrap();
+        assert_eq!(m.mollification().epsilon, 0.0, "{}", t.name);
+        assert_eq!(m.mollification().faces, 0, "{}", t.name);
+        assert_eq!(g.edge_lengths().as_slice(), m.edge_lengths().as_slice(), "{}", t.name);
+    }
+    // A cap (collinear), a needle with a zero-length edge and a good triangle,
+    // side by side: eps is the largest shortfall, every margin is >= delta
+    // afterwards, the cotangents are finite and Gauss-Bonnet still holds.
+    let pos = vec![
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0], // cap 0-1-2
+        [5.0, 0.0, 0.0],
+        [5.0, 0.0, 0.0], // needle 3-4-5 (zero-length edge 3-4)
+        [5.0, 3.0, 0.0],
+        [8.0, 0.0, 0.0],
+        [9.0, 0.0, 0.0],
+        [8.0, 1.0, 0.0],
+    ];
+    let soup = (pos, vec![[0, 1, 2], [3, 4, 5], [6, 7, 8]]);
+    let t = build("degenerate", soup, vec![(0, 1), (0, 1), (0, 1)]);
+    assert!(Geometry::new(&t.mesh, &t.pos).unwrap().cotan_weights().is_err());
+    let g = Geometry::mollified(&t.mesh, &t.pos).unwrap();
+    let Mollification { delta, epsilon, faces } = g.mollification();
+    let lengths = edge_lengths_from_positions(&t.mesh, &t.pos);
+    let mean = lengths.iter().sum::<f64>() / lengths.len() as f64;
+    assert!((delta - MOLLIFY_DELTA_REL * mean).abs() <= 1e-15 * delta);
+    assert_eq!(faces, 2);
+    assert!(
+        (epsilon - delta).abs() <= 1e-12 * delta,
+        "both margins were 0: {epsilon} vs {delta}"
+    );
+    let (again, _) = mollify_lengths(&t.mesh, &lengths, MOLLIFY_DELTA_REL);
+    assert_eq!(again.as_slice(), g.edge_lengths().as_slice());
+    for f in t.mesh.face_ids() {
+        let hs = t.mesh.face_halfedges(f);
+        let l = hs.map(|h| g.edge_lengths()[h.edge()]);
+        for i in 0..3 {
+            let margin = l[(i + 1) % 3] + l[(i + 2) % 3] - l[i];
+            assert!(margin >= delta * (1.0 - 1e-9), "{f}: margin {margin} < {delta}");
+        }
+        assert!(g.face_areas()[f] > 0.0);
+    }
+    assert!(g.cotan_weights().unwrap().iter().all(|w| w.is_finite()));
+    for (i, r) in g.gauss_bonnet_residual().iter().enumerate() {
+        assert!(r.abs() < 1e-12, "component {i}: {r}");
+    }
+}

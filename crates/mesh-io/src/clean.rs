@@ -34,6 +34,12 @@ use crate::raw::RawMesh;
 pub struct CleanOptions {
     /// Merge vertices with exactly equal positions.
     pub weld: bool,
+    /// Reject zero-area triangles instead of reporting them (the stages
+    /// mollify their intrinsic metric, so they parametrize; see
+    /// `discrete_geometry::Geometry::mollified`). Not serialized when false,
+    /// so artifacts of the default configuration do not change.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub reject_zero_area: bool,
 }
 
 /// A finding of validation: what, how many, what was done, first examples.
@@ -386,6 +392,7 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     }
     let diag2: f64 = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum();
     let tol = 1e-12 * diag2;
+    let mut zero_area = Vec::new();
     for (fi, t) in faces.iter().enumerate() {
         let area = triangle_area(
             &positions[t[0] as usize],
@@ -394,20 +401,33 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         );
         if area <= tol {
             let p = input_face[fi] as usize;
-            let has_dups = report.findings.iter().any(|f| f.code == "duplicate-positions") && !opts.weld;
-            return Err(MeshError::ZeroArea {
-                polygon: p,
-                location: raw.polygon_location(p),
-                area,
-                vertices: t.map(|v| input_vertex[v as usize]),
-                hint: if has_dups {
-                    "; the file has duplicated vertex positions: try --weld"
-                } else {
-                    ""
-                },
-            });
+            if opts.reject_zero_area {
+                let has_dups = report.findings.iter().any(|f| f.code == "duplicate-positions") && !opts.weld;
+                return Err(MeshError::ZeroArea {
+                    polygon: p,
+                    location: raw.polygon_location(p),
+                    area,
+                    vertices: t.map(|v| input_vertex[v as usize]),
+                    hint: if has_dups {
+                        "; the file has duplicated vertex positions: try --weld"
+                    } else {
+                        ""
+                    },
+                });
+            }
+            zero_area.push((p, area));
         }
     }
+    report.add(
+        "zero-area-faces",
+        "reported",
+        zero_area.len(),
+        examples(
+            zero_area
+                .iter()
+                .map(|&(p, area)| format!("face {p} ({}) has area {area:e}", raw.polygon_location(p))),
+        ),
+    );
 
     // 10-11. Manifold edges and orientation.
     let flipped = orient(&mut faces, &input_face, &input_vertex, raw)?;

@@ -30,9 +30,11 @@ enum Command {
     /// Cleaning keeps the input's vertex and face order; it triangulates polygons
     /// (fan), drops faces that repeat a vertex, duplicate faces and unused
     /// vertices, fixes inconsistent orientation, and reports exactly duplicated
-    /// positions (merged only with --weld). It rejects non-finite coordinates,
-    /// out-of-range indices, zero-area faces, non-manifold edges and vertices and
-    /// non-orientable surfaces. Several components are kept.
+    /// positions (merged only with --weld), and reports zero-area faces (the
+    /// stages mollify the metric, so they parametrize; --reject-zero-area makes
+    /// them an error). It rejects non-finite coordinates, out-of-range indices,
+    /// non-manifold edges and vertices and non-orientable surfaces. Several
+    /// components are kept.
     Import {
         /// The mesh file; the format comes from the extension.
         input: PathBuf,
@@ -42,6 +44,9 @@ enum Command {
         /// Merge vertices with exactly equal positions.
         #[arg(long)]
         weld: bool,
+        /// Reject zero-area faces (an error naming the first) instead of reporting them.
+        #[arg(long)]
+        reject_zero_area: bool,
     },
     /// Write a parametrized mesh: the MESH artifact's vertices and triangles (the
     /// input's order) with the PARM artifact's per-corner UVs, as an OBJ with
@@ -66,7 +71,12 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     incflat_stage::run(|| match cli.command {
-        Command::Import { input, output, weld } => import(&input, &output, CleanOptions { weld }),
+        Command::Import {
+            input,
+            output,
+            weld,
+            reject_zero_area,
+        } => import(&input, &output, CleanOptions { weld, reject_zero_area }),
         Command::Export { mesh, param, obj, glb } => export(&mesh, &param, obj.as_deref(), glb.as_deref()),
     })
 }

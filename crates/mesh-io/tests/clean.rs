@@ -97,16 +97,36 @@ fn non_finite_used_vertex_is_an_error_unused_one_is_dropped() {
 }
 
 #[test]
-fn zero_area_face_is_an_error_naming_its_line() {
+fn zero_area_face_is_reported_or_an_error_naming_its_line() {
     // A tetrahedron plus a needle triangle of three collinear points hanging off it.
     let mut p = TET.to_vec();
     p.push([2.0, 0.0, 0.0]);
     p.push([3.0, 0.0, 0.0]);
     let mut f: Vec<&[i64]> = TET_F.to_vec();
     f.push(&[1, 4, 5]);
-    let e = clean(&raw(&p, &f), &CleanOptions::default()).unwrap_err();
+    let strict = CleanOptions {
+        reject_zero_area: true,
+        ..Default::default()
+    };
+    let e = clean(&raw(&p, &f), &strict).unwrap_err();
     assert!(matches!(e, MeshError::ZeroArea { polygon: 4, .. }), "{e:?}");
     assert!(e.to_string().contains("line 104"), "{e}");
+    // By default it is reported and kept: a triangle with a collinear face
+    // along its bottom side (the fixture dirty/zero_area_face.obj).
+    let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0], [1.0, 1.0, 0.0]];
+    let c = clean(
+        &raw(&p, &[&[0, 1, 3], &[1, 2, 3], &[0, 2, 1]]),
+        &CleanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(codes(&c), vec![("zero-area-faces", 1)]);
+    assert_eq!(c.findings[0].action, "reported");
+    assert!(
+        c.findings[0].examples[0].starts_with("face 2 (line 102) has area 0"),
+        "{:?}",
+        c.findings[0]
+    );
+    assert_eq!(c.faces.len(), 3, "the face is kept");
 }
 
 #[test]
@@ -125,7 +145,14 @@ fn duplicate_positions_are_reported_or_welded() {
     assert_eq!(codes(&c), vec![("duplicate-positions", 2)]);
     assert_eq!(c.findings[0].action, "reported");
     assert_eq!(c.mesh.n_components(), 2);
-    let w = clean(&r, &CleanOptions { weld: true }).unwrap();
+    let w = clean(
+        &r,
+        &CleanOptions {
+            weld: true,
+            ..Default::default()
+        },
+    )
+    .unwrap();
     assert_eq!(w.findings[0].action, "welded");
     assert_eq!(w.positions.len(), 4);
     assert_eq!(w.faces, vec![[0, 1, 2], [0, 2, 3]]);

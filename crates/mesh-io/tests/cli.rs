@@ -56,15 +56,15 @@ fn import_writes_a_deterministic_mesh_artifact() {
 fn invalid_input_exits_2_naming_the_element_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("dirty/moebius.obj", "not orientable"),
-        ("dirty/nonmanifold_fan.obj", "non-manifold"),
-        ("dirty/bowtie.obj", "vertex"),
-        ("dirty/nan_vertex.obj", "non-finite"),
-        ("dirty/zero_area_face.obj", "zero area"),
+        ("dirty/moebius.obj", "not orientable", &[][..]),
+        ("dirty/nonmanifold_fan.obj", "non-manifold", &[]),
+        ("dirty/bowtie.obj", "vertex", &[]),
+        ("dirty/nan_vertex.obj", "non-finite", &[]),
+        ("dirty/zero_area_face.obj", "zero area", &["--reject-zero-area"]),
     ];
-    for (rel, needle) in cases {
+    for (rel, needle, extra) in cases {
         let out = dir.path().join("x.art");
-        let (code, err) = import(&fixture(rel), &out, &[]);
+        let (code, err) = import(&fixture(rel), &out, extra);
         assert_eq!(code, 2, "{rel}: {err}");
         assert!(err.starts_with("error: "), "{rel}: {err}");
         assert!(err.contains(needle), "{rel}: {err}");
@@ -76,6 +76,27 @@ fn invalid_input_exits_2_naming_the_element_and_writes_nothing() {
             "{rel}: no temporary left behind"
         );
     }
+}
+
+#[test]
+fn zero_area_faces_are_reported_and_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.art");
+    let (code, err) = import(&fixture("dirty/zero_area_face.obj"), &out, &[]);
+    assert_eq!(code, 0, "{err}");
+    let art = read_artifact::<mesh::Mesh>(&out).unwrap();
+    let f = art
+        .payload
+        .findings
+        .iter()
+        .find(|f| f.code == "zero-area-faces")
+        .unwrap();
+    assert_eq!((f.action.as_str(), f.count), ("reported", 1));
+    assert!(f.examples[0].contains("line "), "{f:?}");
+    assert_eq!(
+        art.provenance.config_json, r#"{"weld":false}"#,
+        "default config unchanged"
+    );
 }
 
 #[test]

@@ -61,7 +61,13 @@ fn mesh_io_fixtures() {
     let p = incflat_testkit::fixtures_dir().join("dirty/duplicate_positions.obj");
     insta::assert_snapshot!(
         "dirty_duplicate_positions_obj_weld",
-        check(&p, CleanOptions { weld: true })
+        check(
+            &p,
+            CleanOptions {
+                weld: true,
+                ..Default::default()
+            }
+        )
     );
 }
 

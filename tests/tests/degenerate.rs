@@ -1,0 +1,122 @@
+//! Degenerate geometry through the whole pipeline (issue 7): zero-area faces
+//! and slivers parametrize through intrinsic mollification
+//! (`discrete_geometry::Geometry::mollified`): no NaN, no flipped triangle,
+//! seams exact, cone angles as prescribed.
+//!
+//! The fixture `dirty/zero_area_face.obj` (three collinear vertices) always
+//! runs; the shared `capsule_degenerate` (200 zero-area faces) and
+//! `chassis_upright` (CAD slivers) run when `../shared/meshes` exists.
+
+#![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures, notes go to stderr
+
+use std::path::{Path, PathBuf};
+
+use discrete_geometry::Geometry;
+use incflat_mesh::VertexData;
+use mesh_io::{clean, input::read_path, CleanOptions};
+
+/// Runs every stage with its default configuration; returns the metrics and
+/// the mollification the stages used.
+fn pipeline(path: &Path) -> (arap_global::Parametrization, discrete_geometry::Mollification, u64) {
+    let read = read_path(path).unwrap();
+    let c = clean(&read.raw, &CleanOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let zero_area = c
+        .findings
+        .iter()
+        .find(|f| f.code == "zero-area-faces")
+        .map_or(0, |f| f.count as u64);
+    let positions = VertexData::from_vec(c.positions.clone());
+    let geom = Geometry::mollified(&c.mesh, &positions).unwrap();
+    let moll = geom.mollification();
+    assert!(geom.cotan_weights().unwrap().iter().all(|w| w.is_finite()));
+    assert!(
+        geom.face_areas().iter().all(|&a| a > 0.0),
+        "mollified areas are positive"
+    );
+    let f = cone_flatten::flatten(&c.mesh, &positions, &cone_flatten::FlattenConfig::default()).unwrap();
+    let ids: Vec<_> = f.candidates.iter().map(|c| c.0).collect();
+    let r =
+        cone_round::round_candidates(&c.mesh, &positions, &ids, &f.phi, &cone_round::RoundConfig::default()).unwrap();
+    let tc = discrete_geometry::tree_cotree(&c.mesh, geom.edge_lengths());
+    let gens = discrete_geometry::generator_loops(&c.mesh, &tc);
+    let (loops, _) = cone_round::round_loops(&c.mesh, &positions, &r.phi, &gens).unwrap();
+    let loop_k: Vec<i32> = loops.iter().map(|l| l.k).collect();
+    let seams = cross_field::seam_rotations(&c.mesh, &tc, &gens, &r.cones, &loop_k).unwrap();
+    let field = cross_field::cross_field(&c.mesh, &positions, &tc, &gens, &seams, &r.cones, &loop_k).unwrap();
+    let cone_v: Vec<_> = r.cones.iter().map(|c| c.0).collect();
+    let chains = cross_field::seam_chains(&c.mesh, &seams.seams, &cone_v);
+    let p = arap_global::parametrize(
+        &c.mesh,
+        &positions,
+        arap_global::Seams {
+            seams: &seams.seams,
+            k: &seams.k,
+            chains: &chains,
+            cones: &r.cones,
+        },
+        &field.theta,
+        &arap_global::ArapConfig::default(),
+    )
+    .unwrap();
+    (p, moll, zero_area)
+}
+
+fn check(name: &str, p: &arap_global::Parametrization) {
+    let m = &p.metrics;
+    assert!(
+        p.result.uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()),
+        "{name}: NaN UV"
+    );
+    assert!(
+        m.mean_distortion.is_finite() && m.max_distortion.is_finite(),
+        "{name}: {m:?}"
+    );
+    assert_eq!(m.flipped, 0, "{name}: flipped triangles");
+    assert!(
+        m.max_seam_residual < 1e-10,
+        "{name}: seam residual {:e}",
+        m.max_seam_residual
+    );
+    assert!(
+        m.max_cone_angle_error < 1e-8,
+        "{name}: cone angles {:e}",
+        m.max_cone_angle_error
+    );
+    eprintln!(
+        "{name}: {} cones, mean distortion {:.4}, max {:.3}, {} folded cones",
+        m.n_cones, m.mean_distortion, m.max_distortion, m.folded_cones
+    );
+}
+
+#[test]
+fn zero_area_face_fixture_parametrizes() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/meshes/dirty/zero_area_face.obj");
+    let (p, moll, zero_area) = pipeline(&path);
+    assert_eq!(zero_area, 1);
+    // The collinear face (lengths 1, 1, 2) has margin 0: eps = delta.
+    assert_eq!(moll.faces, 1);
+    assert!(
+        moll.delta > 0.0 && (moll.epsilon - moll.delta).abs() <= 1e-15 * moll.delta.max(1.0),
+        "{moll:?}"
+    );
+    check("zero_area_face", &p);
+    // A disk without cones: the two regular triangles keep their shape.
+    assert_eq!(p.metrics.n_cones, 0);
+    assert!(p.metrics.mean_distortion < 0.01, "{:?}", p.metrics);
+}
+
+#[test]
+fn shared_degenerate_meshes_parametrize() {
+    let Some(root) = incflat_e2e::shared_dir() else {
+        eprintln!("note: ../shared/meshes not found; degenerate corpus test skipped");
+        return;
+    };
+    let (p, moll, zero_area) = pipeline(&root.join("meshes/dirty/capsule_degenerate.obj"));
+    assert_eq!(zero_area, 200);
+    assert_eq!(moll.faces, 200, "{moll:?}");
+    check("capsule_degenerate", &p);
+    // Untouched by mollification: no triangle with a margin below delta.
+    let (p, moll, _) = pipeline(&root.join("meshes/cad/chassis_upright.obj"));
+    assert_eq!((moll.faces, moll.epsilon), (0, 0.0), "{moll:?}");
+    check("chassis_upright", &p);
+}
