@@ -165,7 +165,7 @@ impl Target {
             Target::Off => &[("fixtures/meshes", "off")],
             Target::Ply => &[("fixtures/meshes", "ply")],
             Target::ConesJson => &[("fixtures/cones", "json")],
-            Target::Artifact => &[("fixtures/artifacts/v1", "art")],
+            Target::Artifact => &[("fixtures/artifacts/v1", "art"), ("fixtures/artifacts/v2", "art")],
             _ => &[],
         }
     }

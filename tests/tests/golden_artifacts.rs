@@ -1,6 +1,8 @@
-//! Backward compatibility: the committed v1 artifacts in `fixtures/artifacts/v1`
-//! still decode with the current code, with the values they were written with,
-//! and their payloads re-encode to the same bytes (the codec is stable).
+//! Backward compatibility: the committed artifacts in `fixtures/artifacts/v1`
+//! (and `v2`, for kinds at schema 2) still decode with the current code, with
+//! the values they were written with, and their payloads re-encode to the same
+//! bytes (the codec is stable). Older schemas migrate forward: a v1 MESH
+//! decodes as the current MESH with an empty `other_input_positions`.
 
 #![allow(clippy::unwrap_used)] // a test: panics are failures
 
@@ -12,8 +14,13 @@ use incflat_artifact::{
 };
 
 fn golden(name: &str) -> Vec<u8> {
+    golden_in("v1", name)
+}
+
+fn golden_in(dir: &str, name: &str) -> Vec<u8> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../fixtures/artifacts/v1")
+        .join("../fixtures/artifacts")
+        .join(dir)
         .join(name);
     std::fs::read(p).unwrap()
 }
@@ -21,7 +28,7 @@ fn golden(name: &str) -> Vec<u8> {
 fn payload_round_trips<P: Payload + PartialEq + std::fmt::Debug>(bytes: &[u8]) -> P {
     let a = decode::<P>(bytes).unwrap();
     let env = incflat_artifact::read_envelope(bytes).unwrap();
-    assert_eq!(env.schema_version, 1);
+    assert_eq!(env.schema_version, P::SCHEMA);
     assert_eq!(
         codec::encode(&a.payload).unwrap(),
         env.payload,
@@ -33,7 +40,21 @@ fn payload_round_trips<P: Payload + PartialEq + std::fmt::Debug>(bytes: &[u8]) -
 #[test]
 fn v1_artifacts_still_decode() {
     let mesh_bytes = golden("cube.mesh.art");
-    let mesh: Mesh = payload_round_trips(&mesh_bytes);
+    let env = incflat_artifact::read_envelope(&mesh_bytes).unwrap();
+    assert_eq!(env.schema_version, 1);
+    let v1: incflat_artifact::mesh::v1::Mesh = codec::decode(env.payload).unwrap();
+    assert_eq!(
+        codec::encode(&v1).unwrap(),
+        env.payload,
+        "re-encoding changes the payload bytes"
+    );
+    let mesh: Mesh = decode::<Mesh>(&mesh_bytes).unwrap().payload;
+    assert_eq!(mesh.positions, v1.positions, "migrated from v1");
+    assert!(mesh.other_input_positions.is_empty());
+    assert!(
+        mesh.input_vertices().is_some(),
+        "nothing was dropped: the input list is the mesh's"
+    );
     assert_eq!((mesh.positions.len(), mesh.faces.len()), (98, 192));
     assert_eq!(mesh.components[0].euler_characteristic, 2);
     let digest = decode::<Mesh>(&mesh_bytes).unwrap().payload_digest;
@@ -76,4 +97,21 @@ fn v1_artifacts_still_decode() {
     assert_eq!(p.metrics.n_cones, 8);
     assert!(p.metrics.max_distortion < 1e-9, "the cube unfolds isometrically");
     decode::<Param>(&p_bytes).unwrap().check_mesh(&digest).unwrap();
+}
+
+#[test]
+fn v2_mesh_artifacts_decode_and_restore_the_input_vertices() {
+    let cube: Mesh = payload_round_trips(&golden_in("v2", "cube.mesh.art"));
+    let old: Mesh = decode::<Mesh>(&golden("cube.mesh.art")).unwrap().payload;
+    assert_eq!(cube, old, "v1 and v2 of the same input agree once migrated");
+    // A tetrahedron plus an unused vertex 4 at (2, 2, 2): dropped from the
+    // mesh, kept in other_input_positions, restored in input order.
+    let m: Mesh = payload_round_trips(&golden_in("v2", "unreferenced_vertex.mesh.art"));
+    assert_eq!((m.positions.len(), m.source.n_input_vertices), (4, 5));
+    assert_eq!(m.other_input_positions, vec![[2.0, 2.0, 2.0]]);
+    let (all, index) = m.input_vertices().unwrap();
+    assert_eq!(all.len(), 5);
+    assert_eq!(all[4], [2.0, 2.0, 2.0]);
+    assert_eq!(&all[..4], &m.positions[..]);
+    assert_eq!(index, vec![0, 1, 2, 3]);
 }

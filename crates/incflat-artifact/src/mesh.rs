@@ -1,6 +1,9 @@
 //! `MESH`: the validated, cleaned input mesh written by `mesh-io`.
 //!
-//! Schema history: v1 (current).
+//! Schema history: v1; v2 (current) adds `other_input_positions`, the
+//! positions of the input vertices no mesh vertex comes from (dropped or
+//! welded), so that exports can restore the input's vertex list exactly. A v1
+//! artifact decodes as v2 with that list empty.
 
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -8,7 +11,7 @@ use serde_json::json;
 use crate::{Digest, Kind, Payload, Summary};
 
 /// The current MESH payload.
-pub type Mesh = v1::Mesh;
+pub type Mesh = v2::Mesh;
 
 /// Schema version 1.
 pub mod v1 {
@@ -92,7 +95,104 @@ pub mod v1 {
     }
 }
 
-impl Summary for v1::Mesh {
+/// Schema version 2: v1 plus the positions of the input vertices that were
+/// dropped or merged.
+pub mod v2 {
+    pub use super::v1::{Component, Finding, Source};
+    use super::*;
+
+    /// The MESH payload.
+    #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+    pub struct Mesh {
+        /// Input file.
+        pub source: Source,
+        /// Vertex positions (len = #V), in input order with dropped vertices removed.
+        pub positions: Vec<[f64; 3]>,
+        /// Triangles as 0-based vertex indices, counter-clockwise, consistently
+        /// oriented (len = #F), in input order.
+        pub faces: Vec<[u32; 3]>,
+        /// For each vertex, the input vertex it came from (the smallest one when
+        /// welded); strictly increasing.
+        pub input_vertex: Vec<u32>,
+        /// For each input vertex, its vertex here, or `u32::MAX` if dropped
+        /// (len = `source.n_input_vertices`).
+        pub vertex_of_input: Vec<u32>,
+        /// For each triangle, the input polygon it came from (non-decreasing).
+        pub input_face: Vec<u32>,
+        /// For each triangle, its connected component (len = #F). Components are
+        /// numbered in order of their first face.
+        pub face_component: Vec<u32>,
+        /// Per-component topology.
+        pub components: Vec<Component>,
+        /// Validation findings, in a fixed order.
+        pub findings: Vec<Finding>,
+        /// The positions of the input vertices that are no vertex's
+        /// `input_vertex` (unreferenced vertices, duplicates merged by welding),
+        /// in input order (len = `n_input_vertices - #V`; empty when migrated
+        /// from v1 or when one of them is not finite).
+        pub other_input_positions: Vec<[f64; 3]>,
+    }
+
+    impl From<v1::Mesh> for Mesh {
+        fn from(m: v1::Mesh) -> Self {
+            Mesh {
+                source: m.source,
+                positions: m.positions,
+                faces: m.faces,
+                input_vertex: m.input_vertex,
+                vertex_of_input: m.vertex_of_input,
+                input_face: m.input_face,
+                face_component: m.face_component,
+                components: m.components,
+                findings: m.findings,
+                other_input_positions: Vec::new(),
+            }
+        }
+    }
+
+    impl Mesh {
+        /// The input file's vertex list: every input vertex's position, in
+        /// input order, and for each vertex here its index in that list. `None`
+        /// when it cannot be restored (a v1 artifact, or lengths that disagree).
+        pub fn input_vertices(&self) -> Option<(Vec<[f64; 3]>, Vec<u32>)> {
+            let n = usize::try_from(self.source.n_input_vertices).ok()?;
+            if self.vertex_of_input.len() != n
+                || self.input_vertex.len() != self.positions.len()
+                || self.positions.len() + self.other_input_positions.len() != n
+            {
+                return None;
+            }
+            let mut out = Vec::with_capacity(n);
+            let mut others = self.other_input_positions.iter();
+            for (i, &v) in self.vertex_of_input.iter().enumerate() {
+                let own = self.input_vertex.get(v as usize).is_some_and(|&iv| iv as usize == i);
+                out.push(if own {
+                    self.positions[v as usize]
+                } else {
+                    *others.next()?
+                });
+            }
+            Some((out, self.input_vertex.clone()))
+        }
+    }
+
+    impl Payload for Mesh {
+        const KIND: Kind = Kind::MESH;
+        const SCHEMA: u16 = 2;
+        fn decode_schema(schema: u16, bytes: &[u8]) -> Result<Self, String> {
+            match schema {
+                2 => crate::codec::decode(bytes),
+                1 => crate::codec::decode::<v1::Mesh>(bytes).map(Into::into),
+                _ => Err(format!("schema {schema} is not decodable")),
+            }
+        }
+        fn supported_schemas() -> Vec<u16> {
+            vec![1, 2]
+        }
+    }
+}
+
+impl Summary for v2::Mesh {
     fn summary(&self) -> Vec<(String, serde_json::Value)> {
         let comps: Vec<_> = self
             .components

@@ -5,7 +5,7 @@
 use incflat_artifact::*;
 
 fn sample_mesh() -> mesh::Mesh {
-    mesh::v1::Mesh {
+    mesh::v2::Mesh {
         source: mesh::v1::Source {
             file_name: "tet.obj".into(),
             format: "obj".into(),
@@ -33,6 +33,7 @@ fn sample_mesh() -> mesh::Mesh {
             count: 1,
             examples: vec!["input vertex 3 (line 4)".into()],
         }],
+        other_input_positions: vec![[7.0, 8.0, 9.0]],
     }
 }
 
@@ -174,7 +175,7 @@ fn unsupported_schema_is_named() {
     match decode::<mesh::Mesh>(&out) {
         Err(ArtifactError::UnsupportedSchema {
             found: 99, supported, ..
-        }) => assert_eq!(supported, vec![1]),
+        }) => assert_eq!(supported, vec![1, 2]),
         other => panic!("{other:?}"),
     }
 }

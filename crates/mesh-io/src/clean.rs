@@ -133,6 +133,10 @@ pub struct Cleaned {
     pub input_face: Vec<u32>,
     /// Findings in a fixed order (only those with a non-zero count).
     pub findings: Vec<Finding>,
+    /// Positions of the input vertices that are no vertex's `input_vertex`
+    /// (dropped, or merged by welding), in input order; empty if any of them
+    /// is not finite.
+    pub other_input_positions: Vec<[f64; 3]>,
 }
 
 struct Report {
@@ -455,6 +459,18 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         other => MeshError::Internal(other.to_string()),
     })?;
 
+    // Kept only when every one is finite (an artifact holds no NaN; the export
+    // then falls back to the mesh's own vertices).
+    let mut other_input_positions: Vec<[f64; 3]> = (0..nv)
+        .filter(|&i| {
+            let v = vertex_of_input[i];
+            v == u32::MAX || input_vertex[v as usize] as usize != i
+        })
+        .map(|i| raw.positions[i])
+        .collect();
+    if other_input_positions.iter().flatten().any(|x| !x.is_finite()) {
+        other_input_positions.clear();
+    }
     Ok(Cleaned {
         positions,
         faces,
@@ -463,6 +479,7 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         vertex_of_input,
         input_face,
         findings: report.findings,
+        other_input_positions,
     })
 }
 

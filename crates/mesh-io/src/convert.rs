@@ -1,7 +1,7 @@
 //! Conversions between [`Cleaned`] meshes and the MESH artifact DTO, and the
 //! loader that later stages use to get a [`ManifoldMesh`] back from a MESH artifact.
 
-use incflat_artifact::mesh::v1 as dto;
+use incflat_artifact::mesh::v2 as dto;
 use incflat_mesh::{ManifoldMesh, TopologyError, VertexData};
 
 use crate::clean::{clean, CleanOptions, Cleaned, MeshError};
@@ -31,6 +31,7 @@ pub fn to_artifact(c: &Cleaned, source: dto::Source) -> dto::Mesh {
         input_face: c.input_face.clone(),
         face_component: c.mesh.face_components().iter().map(|k| k.0).collect(),
         components,
+        other_input_positions: c.other_input_positions.clone(),
         findings: c
             .findings
             .iter()

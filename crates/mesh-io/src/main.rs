@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use incflat_artifact::{mesh::v1 as dto, param::Param, payload_digest, ProvenanceInput};
+use incflat_artifact::{mesh::v2 as dto, param::Param, payload_digest, ProvenanceInput};
 use incflat_stage::{base_name, note, StageError};
 use mesh_io::CleanOptions;
 
@@ -48,10 +48,11 @@ enum Command {
         #[arg(long)]
         reject_zero_area: bool,
     },
-    /// Write a parametrized mesh: the MESH artifact's vertices and triangles (the
-    /// input's order) with the PARM artifact's per-corner UVs, as an OBJ with
-    /// `vt` lines and `f v/vt` faces and/or a binary glTF (`TEXCOORD_0`, with
-    /// `v` flipped to `1 - v` as glTF's convention requires).
+    /// Write a parametrized mesh: the MESH artifact's triangles (the input's
+    /// order) with the PARM artifact's per-corner UVs, as an OBJ with `vt` lines
+    /// and `f v/vt` faces (the input file's vertex list and indices, unused
+    /// vertices included) and/or a binary glTF (the mesh's vertices,
+    /// `TEXCOORD_0`, with `v` flipped to `1 - v` as glTF's convention requires).
     Export {
         /// The MESH artifact.
         #[arg(long)]
@@ -158,7 +159,16 @@ fn export(
              mean distortion {:.6}, {} flipped",
             m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
         );
-        let text = mesh_io::write_obj::obj_with_uvs(&m.positions, &m.faces, &p.uvs, &face_uvs, &header);
+        let (text, restored) = mesh_io::write_obj::obj_of_mesh(m, &p.uvs, &face_uvs, &header);
+        if !restored && m.source.n_input_vertices != m.positions.len() as u64 {
+            note(&format!(
+                "mesh-io: note: {} of the input's {} vertices cannot be restored (an old MESH artifact, or \
+                 non-finite positions); the OBJ has the {} mesh vertices",
+                m.source.n_input_vertices - m.positions.len() as u64,
+                m.source.n_input_vertices,
+                m.positions.len()
+            ));
+        }
         write(path, text.as_bytes())?;
         note(&format!("mesh-io: wrote {}", path.display()));
     }

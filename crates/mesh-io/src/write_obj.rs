@@ -99,6 +99,33 @@ pub fn obj_plain(positions: &[[f64; 3]], faces: &[[u32; 3]], header_comment: &st
     out
 }
 
+/// The OBJ of a parametrized MESH payload: its triangles with per-corner UVs,
+/// over the input file's vertex list where it can be restored (a v2 MESH whose
+/// dropped or welded input vertices all have finite positions), so the file
+/// has the input's vertex indices, unused vertices included; over the mesh's
+/// own vertices otherwise. Returns the text and whether the input's list was
+/// used.
+pub fn obj_of_mesh(
+    m: &incflat_artifact::mesh::Mesh,
+    uvs: &[[f64; 2]],
+    face_uvs: &[[u32; 3]],
+    header_comment: &str,
+) -> (String, bool) {
+    let restored = m
+        .input_vertices()
+        .filter(|(all, _)| all.iter().all(|q| q.iter().all(|x| x.is_finite())));
+    match restored {
+        Some((all, index)) => {
+            let faces: Vec<[u32; 3]> = m.faces.iter().map(|f| f.map(|v| index[v as usize])).collect();
+            (obj_with_uvs(&all, &faces, uvs, face_uvs, header_comment), true)
+        }
+        None => (
+            obj_with_uvs(&m.positions, &m.faces, uvs, face_uvs, header_comment),
+            false,
+        ),
+    }
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

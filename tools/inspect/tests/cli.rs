@@ -7,7 +7,7 @@ use std::process::Command;
 use incflat_artifact::{mesh, payload_digest, write_artifact, Provenance};
 
 fn sample(dir: &std::path::Path) -> std::path::PathBuf {
-    let m = mesh::v1::Mesh {
+    let m = mesh::v2::Mesh {
         source: mesh::v1::Source {
             file_name: "tri.obj".into(),
             format: "obj".into(),
@@ -30,6 +30,7 @@ fn sample(dir: &std::path::Path) -> std::path::PathBuf {
             genus: 0,
         }],
         findings: vec![],
+        other_input_positions: vec![],
     };
     let prov = Provenance {
         producer: "mesh-io".into(),
@@ -62,7 +63,7 @@ fn prints_header_provenance_and_summary() {
     let p = sample(dir.path());
     let (code, out, err) = inspect(&[p.as_os_str()]);
     assert_eq!(code, 0, "{err}");
-    assert!(out.contains("MESH artifact, schema v1"), "{out}");
+    assert!(out.contains("MESH artifact, schema v2"), "{out}");
     assert!(out.contains("producer    mesh-io 0.1.0"), "{out}");
     assert!(out.contains("diagnostic  a note"), "{out}");
     assert!(out.contains("faces       1"), "{out}");
@@ -71,7 +72,7 @@ fn prints_header_provenance_and_summary() {
     assert_eq!(code, 0);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["header"]["kind"], "MESH");
-    assert_eq!(v["header"]["schema_version"], 1);
+    assert_eq!(v["header"]["schema_version"], 2);
     assert_eq!(v["provenance"]["config"]["weld"], false);
     assert_eq!(v["summary"]["vertices"], 3);
     assert_eq!(v["summary"]["components"][0]["boundary_loops"], 1);
