@@ -4,6 +4,7 @@
 #   make run                      # the default mesh through every stage -> out/<name>/
 #   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
 #   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
+#   make run ARAP_CONFIG=config/arap-global-exact-cones.toml   # every cone fan at its angle (slower)
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make lint                     # rustfmt check and clippy -D warnings
@@ -24,7 +25,10 @@ OUT     ?= out
 # CONES=path swaps external cones in for the rounding stage; such runs get their
 # own folder, so artifacts of different cone sources never mix.
 CONES   ?=
-DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)
+# ARAP_CONFIG=path replaces arap-global's config; a non-default one gets its own
+# folder suffix too.
+ARAP_CONFIG ?= config/arap-global.toml
+DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)$(if $(filter-out config/arap-global.toml,$(ARAP_CONFIG)),-$(basename $(notdir $(ARAP_CONFIG))),)
 # WELD=1 merges exactly duplicated vertex positions at import.
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
@@ -70,9 +74,9 @@ endif
 $(DIR)/field.art: $(DIR)/mesh.art $(DIR)/geometry.art $(DIR)/cones.art $(BIN)/cross-field
 	$(BIN)/cross-field --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --cones $(DIR)/cones.art --output $@
 
-$(DIR)/param.art: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/field.art config/arap-global.toml $(BIN)/arap-global
+$(DIR)/param.art: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/field.art $(ARAP_CONFIG) $(BIN)/arap-global
 	$(BIN)/arap-global --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --field $(DIR)/field.art \
-		--config config/arap-global.toml --output $@
+		--config $(ARAP_CONFIG) --output $@
 
 $(DIR)/param.obj: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --obj $@

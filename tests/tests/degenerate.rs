@@ -9,57 +9,11 @@
 
 #![allow(clippy::unwrap_used, clippy::print_stderr)] // a test: panics are failures, notes go to stderr
 
-use std::path::{Path, PathBuf};
+mod common;
 
-use discrete_geometry::Geometry;
-use incflat_mesh::VertexData;
-use mesh_io::{clean, input::read_path, CleanOptions};
+use std::path::PathBuf;
 
-/// Runs every stage with its default configuration; returns the metrics and
-/// the mollification the stages used.
-fn pipeline(path: &Path) -> (arap_global::Parametrization, discrete_geometry::Mollification, u64) {
-    let read = read_path(path).unwrap();
-    let c = clean(&read.raw, &CleanOptions::default()).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let zero_area = c
-        .findings
-        .iter()
-        .find(|f| f.code == "zero-area-faces")
-        .map_or(0, |f| f.count as u64);
-    let positions = VertexData::from_vec(c.positions.clone());
-    let geom = Geometry::mollified(&c.mesh, &positions).unwrap();
-    let moll = geom.mollification();
-    assert!(geom.cotan_weights().unwrap().iter().all(|w| w.is_finite()));
-    assert!(
-        geom.face_areas().iter().all(|&a| a > 0.0),
-        "mollified areas are positive"
-    );
-    let f = cone_flatten::flatten(&c.mesh, &positions, &cone_flatten::FlattenConfig::default()).unwrap();
-    let ids: Vec<_> = f.candidates.iter().map(|c| c.0).collect();
-    let r =
-        cone_round::round_candidates(&c.mesh, &positions, &ids, &f.phi, &cone_round::RoundConfig::default()).unwrap();
-    let tc = discrete_geometry::tree_cotree(&c.mesh, geom.edge_lengths());
-    let gens = discrete_geometry::generator_loops(&c.mesh, &tc);
-    let (loops, _) = cone_round::round_loops(&c.mesh, &positions, &r.phi, &gens).unwrap();
-    let loop_k: Vec<i32> = loops.iter().map(|l| l.k).collect();
-    let seams = cross_field::seam_rotations(&c.mesh, &tc, &gens, &r.cones, &loop_k).unwrap();
-    let field = cross_field::cross_field(&c.mesh, &positions, &tc, &gens, &seams, &r.cones, &loop_k).unwrap();
-    let cone_v: Vec<_> = r.cones.iter().map(|c| c.0).collect();
-    let chains = cross_field::seam_chains(&c.mesh, &seams.seams, &cone_v);
-    let p = arap_global::parametrize(
-        &c.mesh,
-        &positions,
-        arap_global::Seams {
-            seams: &seams.seams,
-            k: &seams.k,
-            chains: &chains,
-            cones: &r.cones,
-        },
-        &field.theta,
-        &arap_global::ArapConfig::default(),
-    )
-    .unwrap();
-    (p, moll, zero_area)
-}
+use common::pipeline;
 
 fn check(name: &str, p: &arap_global::Parametrization) {
     let m = &p.metrics;
@@ -91,7 +45,7 @@ fn check(name: &str, p: &arap_global::Parametrization) {
 #[test]
 fn zero_area_face_fixture_parametrizes() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/meshes/dirty/zero_area_face.obj");
-    let (p, moll, zero_area) = pipeline(&path);
+    let (p, moll, zero_area) = pipeline(&path, &arap_global::ArapConfig::default());
     assert_eq!(zero_area, 1);
     // The collinear face (lengths 1, 1, 2) has margin 0: eps = delta.
     assert_eq!(moll.faces, 1);
@@ -111,12 +65,18 @@ fn shared_degenerate_meshes_parametrize() {
         eprintln!("note: ../shared/meshes not found; degenerate corpus test skipped");
         return;
     };
-    let (p, moll, zero_area) = pipeline(&root.join("meshes/dirty/capsule_degenerate.obj"));
+    let (p, moll, zero_area) = pipeline(
+        &root.join("meshes/dirty/capsule_degenerate.obj"),
+        &arap_global::ArapConfig::default(),
+    );
     assert_eq!(zero_area, 200);
     assert_eq!(moll.faces, 200, "{moll:?}");
     check("capsule_degenerate", &p);
     // Untouched by mollification: no triangle with a margin below delta.
-    let (p, moll, _) = pipeline(&root.join("meshes/cad/chassis_upright.obj"));
+    let (p, moll, _) = pipeline(
+        &root.join("meshes/cad/chassis_upright.obj"),
+        &arap_global::ArapConfig::default(),
+    );
     assert_eq!((moll.faces, moll.epsilon), (0, 0.0), "{moll:?}");
     check("chassis_upright", &p);
 }

@@ -102,3 +102,41 @@ fn workspace_dependency_edges_follow_the_layering() {
         }
     }
 }
+
+/// Results must not depend on the thread count: nothing in the workspace
+/// spawns threads and no thread pool is linked (faer without its `rayon`
+/// feature runs every factorization and solve on the calling thread). A
+/// dependency that brings a thread pool in fails here; it would need a
+/// determinism check across thread counts first.
+#[test]
+fn no_thread_pool_is_linked_and_no_stage_spawns_threads() {
+    let lock = std::fs::read_to_string(root().join("Cargo.lock")).unwrap();
+    for pool in ["rayon", "rayon-core", "crossbeam-deque", "threadpool"] {
+        assert!(
+            !lock.contains(&format!("name = \"{pool}\"")),
+            "Cargo.lock links `{pool}`"
+        );
+    }
+    for dir in ["crates", "tools"] {
+        for e in std::fs::read_dir(root().join(dir)).unwrap() {
+            let src = e.unwrap().path().join("src");
+            let mut stack = vec![src];
+            while let Some(d) = stack.pop() {
+                let Ok(rd) = std::fs::read_dir(&d) else { continue };
+                for f in rd {
+                    let p = f.unwrap().path();
+                    if p.is_dir() {
+                        stack.push(p);
+                    } else if p.extension().is_some_and(|x| x == "rs") {
+                        let text = std::fs::read_to_string(&p).unwrap();
+                        assert!(
+                            !text.contains("thread::spawn") && !text.contains("thread::scope"),
+                            "{} spawns threads",
+                            p.display()
+                        );
+                    }
+                }
+            }
+        }
+    }
+}

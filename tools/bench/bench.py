@@ -85,7 +85,12 @@ ROUND_TARGETS = {"fandisk": 0.5, "elephant": 3.0, "bunny_closed": 3.0}
 PIPE_BINS = ["cross-field", "arap-global"]
 # The Makefile's configs (snapshotted at start, like the binaries).
 PIPE_CONFIGS = {"cone-flatten": "config/cone-flatten.toml", "cone-round": "config/cone-round.toml",
-                "arap-global": "config/arap-global.toml"}
+                "arap-global": "config/arap-global.toml",
+                "arap-global-exact-cones": "config/arap-global-exact-cones.toml"}
+# (i) controls: meshes without folded cones in (e), run with the preset too.
+FOLD_CONTROLS = ["fandisk", "fertility", "lion", "decimated_knight", "3holes", "hand_smpl_closed"]
+# (j) dirty meshes that parametrize only thanks to mollification.
+DEGENERATE_EXTRA = ["capsule_degenerate"]
 # (e) every clean shared mesh (not dirty/; igea_268k only with --with-igea).
 PARAM_SKIP_FOLDERS = {"dirty"}
 PARAM_BIG = "igea_268k"
@@ -104,7 +109,7 @@ EXTERNAL_CONES = [("eight", "eight.off", "eight.sings"), ("bumpy", "bumpy.off", 
 # included), and arap-global alone on kitten with a loose tolerance.
 PIPE_TIME_TARGETS = {"fandisk": 3.0, "kitten": 15.0}
 ARAP_ALONE = {"mesh": "kitten", "tolerance": 1e-4, "target": 3.0}
-ALL_SECTIONS = ["a", "b", "c", "d", "e", "f", "g", "h"]
+ALL_SECTIONS = ["a", "b", "c", "d", "e", "f", "g", "h", "i", "j"]
 
 
 # --- small helpers -----------------------------------------------------------
@@ -385,6 +390,8 @@ class Bench:
         self.ext: dict = {}     # (g), by (label, "imported" | "ours")
         self.timed: dict = {}   # (h) whole-pipeline runs, by mesh
         self.arap_alone: dict = {}  # (h) arap-global alone
+        self.folds: dict = {}   # (i) the exact-cones preset, by mesh
+        self.degenerate: dict = {}  # (j) mollification, by mesh
         self.sections = set(x.strip() for x in args.sections.split(",") if x.strip())
 
     # -- per-mesh helpers
@@ -890,11 +897,48 @@ class Bench:
                                     f"{n} (arap-global alone, tolerance {g(ARAP_ALONE['tolerance'])})")
         return self.arap_alone
 
+    def exact_cones(self, name: str) -> dict:
+        """(i): arap-global with config/arap-global-exact-cones.toml on (e)'s
+        artifacts, `runs` times (side by side with (e)'s default runs)."""
+        pipe = self.pipe(name, self.mesh_file(name))
+        res = self.arap(pipe, self.pipe_cfg["arap-global-exact-cones"], "param-exact-cones.art", self.args.runs,
+                        f"{name} (exact-cones preset)")
+        if res["ok"]:
+            res["eval"] = self.export_eval(pipe["dir"], res["param"], self.mesh_file(name))
+        self.folds[name] = res
+        return res
+
+    def mollification(self, name: str) -> dict:
+        """(j): what discrete-geometry says about the mollified metric (its
+        provenance diagnostics), mesh-io's zero-area faces, and for the meshes
+        not in (e) the default parametrization with the evaluator."""
+        src = self.mesh_file(name)
+        pipe = self.pipe(name, src)
+        res = {"ok": pipe["ok"], "error": pipe.get("error"), "diag": None, "zero_area": 0}
+        if not pipe["ok"]:
+            self.degenerate[name] = res
+            return res
+        g = self.inspect(pipe["dir"] / "geometry.art") or {}
+        for d in (g.get("provenance") or {}).get("diagnostics") or []:
+            if str(d).startswith("mollified"):
+                res["diag"] = str(d)
+        m = self.inspect(pipe["dir"] / "mesh.art") or {}
+        for f in (m.get("summary") or {}).get("findings") or []:
+            if f.get("code") == "zero-area-faces":
+                res["zero_area"] = f.get("count")
+        if name not in self.param:
+            self.final_param(name)
+        res["param"] = self.param.get(name)
+        self.degenerate[name] = res
+        return res
+
     def pipeline_dump(self) -> dict:
         strip = lambda r: {k: v for k, v in (r or {}).items() if k not in ("stderr",)}  # noqa: E731
         return {"param": self.param, "init": self.init,
                 "external": {f"{a}/{b}": strip(r) for (a, b), r in self.ext.items()},
                 "timed": self.timed, "arap_alone": self.arap_alone,
+                "folds": {k: strip(v) for k, v in self.folds.items()},
+                "degenerate": self.degenerate,
                 "pipes": {k: strip(v) for k, v in self.pipes.items()}}
 
     # -- the whole run
@@ -949,6 +993,19 @@ class Bench:
             self.timed_pipeline(n)
         if self.arap_alone_on:
             self.arap_alone_run()
+        # (i): every (e) mesh with folded cones, plus the controls.
+        if "i" in sec:
+            folded = [n for n in self.param_meshes
+                      if ((self.param.get(n) or {}).get("seams") or {}).get("folded_cones")]
+            controls = [n for n in FOLD_CONTROLS if n in self.param_meshes and n not in folded]
+            self.fold_meshes = by_f(folded) + controls
+            for n in self.fold_meshes:
+                self.exact_cones(n)
+        # (j): every (e) mesh (their geometry.art exists already) and the extras.
+        if "j" in sec:
+            extra = [n for n in DEGENERATE_EXTRA if n in self.index and (only is None or n in only)]
+            for n in list(self.param_meshes) + extra:
+                self.mollification(n)
         self.load_end = os.getloadavg()
         self.elapsed = time.perf_counter() - t0
         raw = self.work / "results.json"
@@ -1027,7 +1084,8 @@ class Bench:
         sec = self.sections
         for x, f in (("a", self.report_timing), ("b", self.report_quality), ("c", self.report_scaling),
                      ("d", self.report_rounding), ("e", self.report_param), ("f", self.report_init),
-                     ("g", self.report_external), ("h", self.report_times)):
+                     ("g", self.report_external), ("h", self.report_times), ("i", self.report_folds),
+                     ("j", self.report_degenerate)):
             if x in sec:
                 L.extend(f())
         if sec != set(ALL_SECTIONS):
@@ -1505,6 +1563,82 @@ class Bench:
                             f"target {ARAP_ALONE['target']:g} s")
         return miss
 
+    def report_folds(self) -> list[str]:
+        L = ["## (i) Folded cones: default vs `config/arap-global-exact-cones.toml`", ""]
+        L.append("A folded cone: its fan closed to the cone angle minus 2 pi, with a branch point (a regular vertex "
+                 "wrapped twice) next to it; seams exact, no flipped triangle, but the cone angle is off by 2 pi. "
+                 "The preset weights the faces within two rings of every cone by 10 in the start's global step and "
+                 "cuts every fold-aware step short of degenerating a positive triangle (`step_guard`, "
+                 "`flip_penalty = 1000`). Every (e) mesh with folded cones, then controls without. arap-global on "
+                 f"the same artifacts as (e), {self.args.runs} runs each, side by side with (e)'s default runs; "
+                 "wall = median; folded cones, branch points, flips and mean d_T from the PARM summary; "
+                 f"\"seamless\" and \"cones ok\" (every cone's angle as prescribed, mod nothing) from the evaluator.")
+        L.append("")
+        hdr = ["mesh", "F", "default: folded", "branch pts", "mean d_T", "wall s", "preset: folded", "branch pts",
+               "flipped", "mean d_T", "Δ mean", "wall s", "time ratio", "seamless", "notes"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|---:|" + "---:|" * 12 + "---|---|")
+        tot = {"d": 0, "p": 0}
+        for n in getattr(self, "fold_meshes", []):
+            d, x = self.param.get(n) or {}, self.folds.get(n) or {}
+            if not (d.get("ok") and x.get("ok")):
+                L.append(f"| {n} | – | FAILED: {cell(str(d.get('error') or x.get('error')))} |" + " |" * 12)
+                continue
+            dd, xd = d.get("distortion") or {}, x.get("distortion") or {}
+            ds, xs = d.get("seams") or {}, x.get("seams") or {}
+            tot["d"] += ds.get("folded_cones") or 0
+            tot["p"] += xs.get("folded_cones") or 0
+            ev = x.get("eval") or {}
+            notes = [] if ev.get("ok") else [f"evaluator: {ev.get('error')}"]
+            if x.get("note"):
+                notes.append(x["note"])
+            dm = (xd["mean"] / dd["mean"] - 1) * 100 if dd.get("mean") and xd.get("mean") else None
+            row = [n, x.get("faces") or d.get("faces") or "–", ds.get("folded_cones", "–"),
+                   ds.get("branch_points", "–"), fmt(dd.get("mean"), 4), fmt(d.get("wall"), 2),
+                   f"**{xs.get('folded_cones', '–')}**", xs.get("branch_points", "–"), xd.get("flipped", "–"),
+                   fmt(xd.get("mean"), 4), "–" if dm is None else f"{dm:+.1f}%", fmt(x.get("wall"), 2),
+                   ratio_txt(x.get("wall"), d.get("wall")),
+                   ("yes" if self.seamless(ev) else "**no**") if ev.get("ok") else "eval failed",
+                   cell("; ".join(notes))]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        L.append(f"Folded cones in all: default {tot['d']}, preset {tot['p']}.")
+        L.append("")
+        return L
+
+    def report_degenerate(self) -> list[str]:
+        L = ["## (j) Degenerate geometry: intrinsic mollification", ""]
+        L.append("Every stage uses the mollified metric (`discrete_geometry::Geometry::mollified`, Sharp & Crane "
+                 "2020): `eps = max(0, delta - min triangle-inequality margin)` added to every edge length, "
+                 "`delta = 1e-6 x mean edge length`. Listed: every mesh where `eps > 0` (from discrete-geometry's "
+                 "provenance diagnostic) or mesh-io reports zero-area faces; on every other (e) mesh the metric is "
+                 "the Euclidean one, bit for bit. Distortion and flips from the evaluator (which measures against "
+                 "the 3D triangles and skips zero-area ones).")
+        L.append("")
+        hdr = ["mesh", "F", "zero-area faces", "mollification", "evaluator mean d_T", "max d_T", "flipped",
+               "seamless", "notes"]
+        L.append("| " + " | ".join(hdr) + " |")
+        L.append("|---|---:|---:|---|---:|---:|---:|---|---|")
+        shown = 0
+        for n, r in self.degenerate.items():
+            if not r.get("ok"):
+                L.append(f"| {n} | – | – | FAILED: {cell(str(r.get('error')))} | | | | | |")
+                continue
+            if not r.get("diag") and not r.get("zero_area"):
+                continue
+            shown += 1
+            p = r.get("param") or {}
+            ev = p.get("eval") or {}
+            row = [n, p.get("faces", "–"), r.get("zero_area") or 0, cell(r.get("diag") or "none"),
+                   fmt(ev.get("mean"), 4), fmt((p.get("distortion") or {}).get("max"), 3), ev.get("flipped", "–"),
+                   ("yes" if self.seamless(ev) else "**no**") if ev.get("ok") else "eval failed",
+                   "" if ev.get("ok") else cell(str(ev.get("error") or p.get("error")))]
+            L.append("| " + " | ".join(str(c) for c in row) + " |")
+        L.append("")
+        L.append(f"{shown} of {len(self.degenerate)} meshes have a mollified metric or zero-area faces.")
+        L.append("")
+        return L
+
     def report_misses(self) -> list[str]:
         L = ["## Targets missed", ""]
         miss = []
@@ -1625,7 +1759,7 @@ def main():
     ap.add_argument("--no-naive", action="store_true")
     ap.add_argument("--no-literal", action="store_true")
     ap.add_argument("--sections", default=",".join(ALL_SECTIONS),
-                    help="comma-separated sections to run and report (default: a,b,c,d,e,f,g,h)")
+                    help="comma-separated sections to run and report (default: a,b,c,d,e,f,g,h,i,j)")
     ap.add_argument("--with-igea", action="store_true", help="include large/igea_268k in (e)")
     ap.add_argument("--evaluator", default="/work/shared/eval/evalparam.py", help="independent evaluator")
     ap.add_argument("--external-cones", default="/work/shared/external-cones",

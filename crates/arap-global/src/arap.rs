@@ -33,6 +33,15 @@
 //! - *Cross-field* (paper 6.2, eq. 11): `r_f = exp(-i theta_f)`, which maps the
 //!   cross direction at angle `theta_f` from the face's first edge to the `u`
 //!   axis; one global step gives the start (eq. 12).
+//! - *Conformal* (experimental): the same rotations times the triangle shapes
+//!   of cone-round's flattened metric, targets `J_f = r_f A_f` with `A_f` the
+//!   map from the face to its triangle with lengths `l_ij exp((phi_i + phi_j)/2)`
+//!   (*conformal-scale*: `A_f = exp(phi_f)`, same angles). Its fans around the
+//!   cones have (nearly) the cone angle instead of the 3D angle sum. Either
+//!   start can weight the faces near the cones (`cone_weight`, `cone_rings`),
+//!   so that the fans, not the far field through the seam translations, place
+//!   the cones: without that, the global step wraps some fans of index -1 to
+//!   `pi/2` (a folded cone).
 //! - *LSCM* (Levy et al. 2002) for comparison: minimizes the conformal energy
 //!   `sum_f 2 A_f |beta_f|^2` on the seamless space with, per component, the
 //!   translation pin and one more vertex fixed at its 3D distance from the pin
@@ -56,6 +65,13 @@ pub enum Init {
     CrossField,
     /// Seamless LSCM.
     Lscm,
+    /// One global step with the cross-field rotations times the triangle
+    /// shapes of the flattened conformal metric (see [`conformal_shapes`]):
+    /// targets `J_f = r_f A_f` instead of `r_f`.
+    Conformal,
+    /// One global step with the cross-field rotations scaled by the conformal
+    /// factor: targets `J_f = exp(phi_f) r_f` (same angles, scaled size).
+    ConformalScale,
 }
 
 impl Init {
@@ -64,6 +80,8 @@ impl Init {
         match self {
             Init::CrossField => "cross-field",
             Init::Lscm => "lscm",
+            Init::Conformal => "conformal",
+            Init::ConformalScale => "conformal-scale",
         }
     }
 }
@@ -76,8 +94,10 @@ pub enum Method {
     LocalGlobal,
     /// Repair the start's inverted triangles, then minimize the ARAP energy plus
     /// the inversion penalty of `untangle` by L-BFGS (preconditioned by the
-    /// global matrix): the map stays in the start's fold class, so far fewer
-    /// cone fans fold than with local-global, whose minimum folds them.
+    /// global matrix): far fewer cone fans fold than with local-global, whose
+    /// minimum folds them. The penalty is finite, so a long step can still
+    /// carry a triangle through `det J = 0` and change a fan's winding; with
+    /// `step_guard` no step does, and the map keeps the start's class.
     FoldAware,
 }
 
@@ -98,6 +118,17 @@ pub struct ArapConfig {
     /// Weight `mu` of the inversion penalty in the first repair round (times 10
     /// per further round).
     pub flip_penalty: f64,
+    /// Starts other than [`Init::Lscm`]: local-global iterations towards the
+    /// start's targets (`r_f A_f`, rotations refitted) after its global step.
+    pub conformal_iterations: u32,
+    /// Starts other than [`Init::Lscm`]: weight of the faces within
+    /// `cone_rings` rings of a cone in the start's global step (1: unweighted).
+    pub cone_weight: f64,
+    /// Rings around each cone weighted by `cone_weight`.
+    pub cone_rings: u32,
+    /// [`Method::FoldAware`]: limit every L-BFGS step so that no triangle with
+    /// `det J > 0` degenerates (then the map keeps its winding class).
+    pub step_guard: bool,
 }
 
 impl Default for ArapConfig {
@@ -109,6 +140,10 @@ impl Default for ArapConfig {
             max_iterations: 300,
             flip_repair_rounds: 4,
             flip_penalty: 100.0,
+            conformal_iterations: 0,
+            cone_weight: 1.0,
+            cone_rings: 1,
+            step_guard: false,
         }
     }
 }
@@ -129,13 +164,15 @@ pub enum ArapError {
     #[error("invalid ARAP configuration: {0}")]
     Config(String),
     /// The factorization failed.
-    #[error("the ARAP system could not be factorized: {0}")]
+    #[error("the ARAP system (all components) could not be factorized: {0}")]
     Factorization(String),
     /// A non-finite value appeared.
-    #[error("the ARAP iteration produced a non-finite value at iteration {iteration}")]
+    #[error("the ARAP iteration produced a non-finite value at iteration {iteration} (component {component})")]
     NonFinite {
         /// Iteration (0: initialization).
         iteration: u32,
+        /// Component of the first face with a non-finite UV.
+        component: usize,
     },
 }
 
@@ -182,6 +219,106 @@ pub fn frames(mesh: &ManifoldMesh, positions: &VertexData<[f64; 3]>) -> Result<F
             })
         })
         .collect()
+}
+
+/// Per face, the map `A_f` (as `(p, q)`: `z -> p z + q conj(z)`) from the
+/// face's frame to the triangle of the conformal metric with lengths
+/// `l_ij exp((phi_i + phi_j) / 2)`, laid out the same way (first edge along the
+/// real axis, third corner in the upper half plane). Where those lengths do
+/// not make a triangle with some margin, or with `scale_only`, `A_f` is the
+/// scaling by `exp` of the face's mean `phi`.
+pub fn conformal_shapes(
+    mesh: &ManifoldMesh,
+    frames: &FaceData<Frame>,
+    phi: &VertexData<f64>,
+    scale_only: bool,
+) -> Vec<(c64, c64)> {
+    mesh.face_ids()
+        .map(|f| {
+            let fr = &frames[f];
+            let v = mesh.face_vertices(f);
+            let ph = [phi[v[0]], phi[v[1]], phi[v[2]]];
+            let scaled = c64::new(((ph[0] + ph[1] + ph[2]) / 3.0).exp(), 0.0);
+            let zero = c64::new(0.0, 0.0);
+            if scaled.re.is_nan() || !scaled.re.is_finite() {
+                return (c64::new(1.0, 0.0), zero);
+            }
+            if scale_only {
+                return (scaled, zero);
+            }
+            // Lengths of the edges (0,1), (1,2), (2,0), 3D and scaled.
+            let l3 = [
+                (fr.x[1] - fr.x[0]).norm(),
+                (fr.x[2] - fr.x[1]).norm(),
+                (fr.x[0] - fr.x[2]).norm(),
+            ];
+            let l: [f64; 3] = std::array::from_fn(|e| l3[e] * (0.5 * (ph[e] + ph[(e + 1) % 3])).exp());
+            // Triangle-inequality slack relative to the perimeter, scaled vs 3D.
+            let slack = |l: &[f64; 3]| {
+                let per = l[0] + l[1] + l[2];
+                (0..3).map(|e| (per - 2.0 * l[e]) / per).fold(f64::INFINITY, f64::min)
+            };
+            let (sl, need) = (slack(&l), (0.5 * slack(&l3)).min(1e-3));
+            if sl.is_nan() || sl < need {
+                return (scaled, zero);
+            }
+            let xc = (l[0] * l[0] + l[2] * l[2] - l[1] * l[1]) / (2.0 * l[0]);
+            let h2 = l[2] * l[2] - xc * xc;
+            if h2.is_nan() || h2 <= 0.0 {
+                return (scaled, zero);
+            }
+            let y = [zero, c64::new(l[0], 0.0), c64::new(xc, h2.sqrt())];
+            let (p, q) = jacobian(fr, y);
+            if p.norm_sqr() - q.norm_sqr() > 0.0 {
+                (p, q)
+            } else {
+                (scaled, zero)
+            }
+        })
+        .collect()
+}
+
+/// The frames with the faces within `rings` rings of a cone weighted by `w`
+/// (area and cotangent weights scaled), for a global step that holds the cone
+/// fans to their targets: the fan's shape, not the far field through the
+/// seam translations, then places the cone (which those translations fix).
+fn cone_weighted_frames(
+    mesh: &ManifoldMesh,
+    frames: &FaceData<Frame>,
+    cones: &[(VertexId, i32)],
+    w: f64,
+    rings: u32,
+) -> FaceData<Frame> {
+    let mut near = vec![false; mesh.n_vertices()];
+    for &(v, _) in cones {
+        near[v.index()] = true;
+    }
+    let mut faces = vec![false; mesh.n_faces()];
+    for _ in 0..rings {
+        for f in mesh.face_ids() {
+            if mesh.face_vertices(f).iter().any(|v| near[v.index()]) {
+                faces[f.index()] = true;
+            }
+        }
+        for f in mesh.face_ids() {
+            if faces[f.index()] {
+                for v in mesh.face_vertices(f) {
+                    near[v.index()] = true;
+                }
+            }
+        }
+    }
+    let mut out = frames.clone();
+    for f in mesh.face_ids() {
+        if faces[f.index()] {
+            let fr = &mut out[f];
+            fr.area *= w;
+            for h in &mut fr.half_cot {
+                *h *= w;
+            }
+        }
+    }
+    out
 }
 
 /// `(alpha, beta)` of the map from the frame to the UVs `u`.
@@ -321,16 +458,26 @@ fn combine(space: &SeamlessSpace, terms: &[(usize, c64)], out: &mut Vec<(u32, c6
     *out = merged;
 }
 
-/// The right-hand side `P^H b(R)` of the global step.
-fn global_rhs(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, rot: &[c64]) -> Vec<c64> {
+/// The right-hand side `P^H b(R)` of the global step: targets `J_f = r_f`, or
+/// with `shape` (per face `(p, q)`, the map `z -> p z + q conj(z)`) the
+/// targets `J_f = r_f A_f`.
+fn global_rhs(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    rot: &[c64],
+    shape: Option<&[(c64, c64)]>,
+) -> Vec<c64> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut b = vec![c64::new(0.0, 0.0); space.n_wedges()];
     for f in mesh.face_ids() {
         let fr = &frames[f];
         let r = rot[f.index()];
+        let (p, q) = shape.map_or((c64::new(1.0, 0.0), c64::new(0.0, 0.0)), |s| s[f.index()]);
         for c in 0..3 {
             let (i, j) = ((c + 1) % 3, (c + 2) % 3);
-            let beta = r * (fr.x[i] - fr.x[j]) * fr.half_cot[c];
+            let d = fr.x[i] - fr.x[j];
+            let beta = r * (p * d + q * d.conj()) * fr.half_cot[c];
             b[cw[3 * f.index() + i] as usize] += beta;
             b[cw[3 * f.index() + j] as usize] -= beta;
         }
@@ -358,12 +505,23 @@ fn global_system(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<F
     System::new(space.n_unknowns(), &trip)
 }
 
-fn check_finite(uv: &[c64], iteration: u32) -> Result<(), ArapError> {
+/// Fails with [`ArapError::NonFinite`] naming the component of the first face
+/// with a non-finite UV.
+fn check_finite(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], iteration: u32) -> Result<(), ArapError> {
     if uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-        Ok(())
-    } else {
-        Err(ArapError::NonFinite { iteration })
+        return Ok(());
     }
+    let cw = space.cut().corner_wedge().as_slice();
+    let component = mesh
+        .face_ids()
+        .find(|f| {
+            (0..3).any(|i| {
+                let z = uv[cw[3 * f.index() + i] as usize];
+                !(z.re.is_finite() && z.im.is_finite())
+            })
+        })
+        .map_or(0, |f| mesh.face_component(f).index());
+    Err(ArapError::NonFinite { iteration, component })
 }
 
 /// Faces with `det J <= 0`.
@@ -407,9 +565,9 @@ fn iterate(
         iterations += 1;
         *st = State::new(
             ctx.space,
-            system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &rot)),
+            system.solve(&global_rhs(ctx.mesh, ctx.space, ctx.frames, &rot, None)),
         );
-        check_finite(&st.uv, first_iteration + iterations)?;
+        check_finite(ctx.mesh, ctx.space, &st.uv, first_iteration + iterations)?;
         let (e, r) = energy_and_rotations(ctx.mesh, ctx.space, ctx.frames, &st.uv);
         let change = (energy - e) / e.max(f64::MIN_POSITIVE);
         energy = e;
@@ -458,10 +616,11 @@ fn unflip_rounds(
             &precondition,
             &unfolded,
             None,
+            false,
         );
         *st = State::new(space, x);
         *iterations += m.iterations;
-        check_finite(&st.uv, *iterations)?;
+        check_finite(mesh, space, &st.uv, *iterations)?;
         let now = flipped_faces(mesh, space, frames, &st.uv);
         let e = energy_and_rotations(mesh, space, frames, &st.uv).0;
         history.push(e);
@@ -513,10 +672,11 @@ fn fold_aware(
         &precondition,
         &never,
         Some(history),
+        cfg.step_guard,
     );
     iterations += m.iterations;
     *st = State::new(space, x);
-    check_finite(&st.uv, iterations)?;
+    check_finite(mesh, space, &st.uv, iterations)?;
     Ok((iterations, m.iterations < cfg.max_iterations))
 }
 
@@ -532,17 +692,26 @@ struct Ctx<'a> {
 /// Runs the initialization, the local-global iteration and the flip repair.
 ///
 /// `theta` is the cross-field (one angle per face) used by [`Init::CrossField`];
-/// `cones` (with their indices) keep their angles during the flip repair.
+/// `cones` (with their indices) keep their angles during the flip repair;
+/// `phi` (the cones' log conformal scale factor per vertex) is needed by
+/// [`Init::Conformal`] and [`Init::ConformalScale`].
 pub fn solve(
     mesh: &ManifoldMesh,
     positions: &VertexData<[f64; 3]>,
     space: &SeamlessSpace,
     theta: &FaceData<f64>,
     cones: &[(VertexId, i32)],
+    phi: Option<&VertexData<f64>>,
     cfg: &ArapConfig,
 ) -> Result<ArapResult, ArapError> {
     if cfg.tolerance.is_nan() || cfg.tolerance < 0.0 {
         return Err(ArapError::Config(format!("tolerance {} must be >= 0", cfg.tolerance)));
+    }
+    if !(cfg.cone_weight.is_finite() && cfg.cone_weight > 0.0) {
+        return Err(ArapError::Config(format!(
+            "cone_weight {} must be > 0",
+            cfg.cone_weight
+        )));
     }
     if !(cfg.flip_penalty.is_finite() && cfg.flip_penalty > 0.0) {
         return Err(ArapError::Config(format!(
@@ -568,13 +737,52 @@ pub fn solve(
     };
     let system = global_system(mesh, space, &frames)?;
     let mut st = match cfg.init {
-        Init::CrossField => {
-            let rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
-            State::new(space, system.solve(&global_rhs(mesh, space, &frames, &rot)))
-        }
         Init::Lscm => State::new(space, lscm(mesh, positions, space, &frames)?),
+        Init::CrossField | Init::Conformal | Init::ConformalScale => {
+            let shape = match cfg.init {
+                Init::Conformal | Init::ConformalScale => {
+                    let phi = phi.ok_or_else(|| {
+                        ArapError::Config(format!("init = \"{}\" needs the cones' phi", cfg.init.name()))
+                    })?;
+                    if phi.len() != mesh.n_vertices() {
+                        return Err(ArapError::Config(format!(
+                            "{} phi values for {} vertices",
+                            phi.len(),
+                            mesh.n_vertices()
+                        )));
+                    }
+                    Some(conformal_shapes(mesh, &frames, phi, cfg.init == Init::ConformalScale))
+                }
+                _ => None,
+            };
+            let shape = shape.as_deref();
+            let mut rot: Vec<c64> = theta.iter().map(|&t| c64::new(t.cos(), -t.sin())).collect();
+            // The cone fans weighted by `cone_weight` (a system of its own, for
+            // the start only).
+            let (weighted, wsys);
+            let (sys, fr) = if cfg.cone_weight == 1.0 {
+                (&system, &frames)
+            } else {
+                weighted = cone_weighted_frames(mesh, &frames, cones, cfg.cone_weight, cfg.cone_rings);
+                wsys = global_system(mesh, space, &weighted)?;
+                (&wsys, &weighted)
+            };
+            let mut st = State::new(space, sys.solve(&global_rhs(mesh, space, fr, &rot, shape)));
+            // Local-global iterations towards the target shapes (rotations
+            // r_f = polar(J_f A_f^T)).
+            for it in 0..cfg.conformal_iterations {
+                check_finite(mesh, space, &st.uv, it)?;
+                for f in mesh.face_ids() {
+                    let (a, b) = jacobian(&frames[f], face_uv(mesh, space, &st.uv, f));
+                    let (p, q) = shape.map_or((c64::new(1.0, 0.0), c64::new(0.0, 0.0)), |s| s[f.index()]);
+                    rot[f.index()] = closest_rotation(a * p.conj() + b * q.conj());
+                }
+                st = State::new(space, sys.solve(&global_rhs(mesh, space, fr, &rot, shape)));
+            }
+            st
+        }
     };
-    check_finite(&st.uv, 0)?;
+    check_finite(mesh, space, &st.uv, 0)?;
     let mut history = vec![energy_and_rotations(mesh, space, &frames, &st.uv).0];
     let (mut iterations, converged) = match cfg.method {
         Method::LocalGlobal => iterate(&ctx, &system, &mut st, &mut history, cfg.max_iterations, 0)?,
@@ -723,6 +931,38 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
 
+    /// A non-finite UV is reported with the component it appeared in.
+    #[test]
+    fn non_finite_values_name_their_component() {
+        let m = ManifoldMesh::new(6, &[[0u32, 1, 2], [3, 4, 5]]).unwrap();
+        let seams = incflat_mesh::EdgeData::from_elem(false, m.n_edges());
+        let k = incflat_mesh::EdgeData::from_elem(0u8, m.n_edges());
+        let space = SeamlessSpace::new(
+            &m,
+            crate::Seams {
+                seams: &seams,
+                k: &k,
+                chains: &[],
+                cones: &[],
+            },
+        )
+        .unwrap();
+        let mut uv = vec![c64::new(0.5, 0.5); space.n_wedges()];
+        assert_eq!(check_finite(&m, &space, &uv, 3), Ok(()));
+        // Face 1, corner 2 (corner 3 * 1 + 2).
+        let w = space.cut().corner_wedge().as_slice()[5] as usize;
+        uv[w] = c64::new(f64::NAN, 0.0);
+        let e = check_finite(&m, &space, &uv, 3).unwrap_err();
+        assert_eq!(
+            e,
+            ArapError::NonFinite {
+                iteration: 3,
+                component: 1
+            }
+        );
+        assert!(e.to_string().contains("component 1"), "{e}");
+    }
+
     /// The cotangent edge form of the global step's energy equals the
     /// Jacobian form `A ||J - R||_F^2` for any UVs and rotation.
     #[test]
@@ -751,5 +991,30 @@ mod tests {
             assert!((img - (u[j] - u[0])).norm() < 1e-12);
         }
         assert!((fr.x[1] - fr.x[0]).norm() > 0.0 && fr.x[2].im > 0.0);
+    }
+
+    /// The conformal shapes have the scaled lengths `l_ij exp((phi_i + phi_j)/2)`
+    /// and the frame's layout; `scale_only` is the mean-phi similarity.
+    #[test]
+    fn conformal_shapes_have_the_scaled_lengths() {
+        let faces = [[0u32, 1, 2]];
+        let m = ManifoldMesh::new(3, &faces).unwrap();
+        let p: VertexData<[f64; 3]> = VertexData::from_vec(vec![[0.1, 0.0, 0.3], [1.3, 0.2, -0.1], [0.4, 0.9, 0.5]]);
+        let fr = frames(&m, &p).unwrap();
+        let phi: VertexData<f64> = VertexData::from_vec(vec![0.2, -0.1, 0.05]);
+        let (a, b) = conformal_shapes(&m, &fr, &phi, false)[0];
+        let x = fr[FaceId(0)].x;
+        let y: Vec<c64> = x.iter().map(|&z| a * z + b * z.conj()).collect();
+        for e in 0..3 {
+            let (i, j) = (e, (e + 1) % 3);
+            let want = (x[j] - x[i]).norm() * (0.5 * (phi.as_slice()[i] + phi.as_slice()[j])).exp();
+            assert!(((y[j] - y[i]).norm() - want).abs() < 1e-12, "edge {e}");
+        }
+        assert!(y[0].norm() < 1e-12 && y[1].im.abs() < 1e-12 && y[1].re > 0.0 && y[2].im > 0.0);
+        let (a, b) = conformal_shapes(&m, &fr, &phi, true)[0];
+        assert!((a.re - (0.15f64 / 3.0).exp()).abs() < 1e-12 && a.im == 0.0 && b.norm() == 0.0);
+        let zero: VertexData<f64> = VertexData::from_vec(vec![0.0; 3]);
+        let (a, b) = conformal_shapes(&m, &fr, &zero, false)[0];
+        assert!((a - c64::new(1.0, 0.0)).norm() < 1e-12 && b.norm() < 1e-12);
     }
 }

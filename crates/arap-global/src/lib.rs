@@ -51,8 +51,21 @@ pub fn parametrize(
     theta: &FaceData<f64>,
     cfg: &ArapConfig,
 ) -> Result<Parametrization, ParamError> {
+    parametrize_with_phi(mesh, positions, seams, theta, None, cfg)
+}
+
+/// [`parametrize`] with the cones' log conformal scale factor `phi` (per
+/// vertex), which [`Init::Conformal`] and [`Init::ConformalScale`] need.
+pub fn parametrize_with_phi(
+    mesh: &ManifoldMesh,
+    positions: &VertexData<[f64; 3]>,
+    seams: Seams<'_>,
+    theta: &FaceData<f64>,
+    phi: Option<&VertexData<f64>>,
+    cfg: &ArapConfig,
+) -> Result<Parametrization, ParamError> {
     let space = SeamlessSpace::new(mesh, seams)?;
-    let mut result = solve(mesh, positions, &space, theta, seams.cones, cfg)?;
+    let mut result = solve(mesh, positions, &space, theta, seams.cones, phi, cfg)?;
     arap::layout_components(mesh, &space, &mut result.uv);
     let (distortion, metrics) = metrics::metrics(mesh, positions, &space, seams.k, seams.cones, &result.uv)?;
     Ok(Parametrization {

@@ -3,10 +3,10 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use arap_global::{parametrize, ArapConfig, ArapError, ParamError, Seams};
+use arap_global::{parametrize_with_phi, ArapConfig, ArapError, ParamError, Seams};
 use clap::Parser;
 use incflat_artifact::{cones::Cones, field::Field, mesh::Mesh};
-use incflat_mesh::VertexId;
+use incflat_mesh::{VertexData, VertexId};
 use incflat_stage::{note, StageError};
 
 /// Global ARAP parametrization with exact seams (Myles & Zorin, section 6).
@@ -38,9 +38,11 @@ struct Args {
     /// The XFLD artifact of the same mesh (cross-field).
     #[arg(long)]
     field: PathBuf,
-    /// A TOML config (fields: init = "cross-field" | "lscm", method =
-    /// "fold-aware" | "local-global", tolerance, max_iterations,
-    /// flip_repair_rounds, flip_penalty).
+    /// A TOML config (fields: init = "cross-field" | "lscm" | "conformal" |
+    /// "conformal-scale", method = "fold-aware" | "local-global", tolerance,
+    /// max_iterations, flip_repair_rounds, flip_penalty, conformal_iterations,
+    /// cone_weight, cone_rings, step_guard; see config/arap-global.toml and
+    /// config/arap-global-exact-cones.toml).
     #[arg(long)]
     config: Option<PathBuf>,
     /// The PARM artifact to write.
@@ -67,7 +69,8 @@ fn main() -> ExitCode {
             .iter()
             .map(|c| (VertexId(c.vertex), c.k))
             .collect();
-        let p = parametrize(
+        let phi = VertexData::from_vec(cone_art.payload.phi.clone());
+        let p = parametrize_with_phi(
             &loaded.mesh,
             &loaded.positions,
             Seams {
@@ -77,6 +80,7 @@ fn main() -> ExitCode {
                 cones: &cones,
             },
             &field.theta,
+            Some(&phi),
             &cfg,
         )
         .map_err(|e| match e {

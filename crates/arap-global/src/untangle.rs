@@ -91,6 +91,58 @@ pub(crate) fn objective(
     total
 }
 
+/// The largest step `t` along `d` from `x` before a triangle with `det J > 0`
+/// at `x` reaches `det J = 0` (infinity if none does): `det J` is quadratic in
+/// `t` per face.
+pub(crate) fn max_step(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    x: &[c64],
+    d: &[c64],
+) -> f64 {
+    let (uv, du) = (space.expand(x), space.expand(d));
+    let cw = space.cut().corner_wedge().as_slice();
+    let mut t_max = f64::INFINITY;
+    for f in mesh.face_ids() {
+        let fr = &frames[f];
+        let b = 3 * f.index();
+        let w = [cw[b] as usize, cw[b + 1] as usize, cw[b + 2] as usize];
+        let u = [uv[w[0]], uv[w[1]], uv[w[2]]];
+        let v = [du[w[0]], du[w[1]], du[w[2]]];
+        let (a0, b0) = crate::arap::jacobian(fr, u);
+        let (a1, b1) = crate::arap::jacobian(fr, v);
+        // det(t) = c0 + c1 t + c2 t^2.
+        let c0 = a0.norm_sqr() - b0.norm_sqr();
+        if c0.is_nan() || c0 <= 0.0 {
+            continue;
+        }
+        let c1 = 2.0 * ((a0.conj() * a1).re - (b0.conj() * b1).re);
+        let c2 = a1.norm_sqr() - b1.norm_sqr();
+        // Smallest positive root.
+        let root = if c2.abs() <= 1e-14 * (c1.abs() + c0) {
+            if c1 < 0.0 {
+                -c0 / c1
+            } else {
+                f64::INFINITY
+            }
+        } else {
+            let disc = c1 * c1 - 4.0 * c2 * c0;
+            if disc < 0.0 {
+                f64::INFINITY
+            } else {
+                let sq = disc.sqrt();
+                // Stable roots.
+                let qq = -0.5 * (c1 + c1.signum() * sq);
+                let r = [qq / c2, if qq != 0.0 { c0 / qq } else { f64::INFINITY }];
+                r.into_iter().filter(|&t| t > 0.0).fold(f64::INFINITY, f64::min)
+            }
+        };
+        t_max = t_max.min(root);
+    }
+    t_max
+}
+
 fn re_dot(a: &[c64], b: &[c64]) -> f64 {
     a.iter().zip(b).map(|(p, q)| p.re * q.re + p.im * q.im).sum()
 }
@@ -105,7 +157,9 @@ pub(crate) struct Minimized {
 /// initial inverse Hessian; stops after `max_iterations`, when a line search
 /// fails, when the relative decrease falls below `tolerance`, or when `done(x)`
 /// (checked every 5 iterations). With `arap_history`, pushes the ARAP energy
-/// (the objective without penalty) after every step.
+/// (the objective without penalty) after every step. With `guard`, no step
+/// lets a triangle with `det J > 0` reach `det J = 0` (so no cone fan can
+/// change its winding).
 pub(crate) fn lbfgs(
     mesh: &ManifoldMesh,
     space: &SeamlessSpace,
@@ -117,6 +171,7 @@ pub(crate) fn lbfgs(
     precondition: &dyn Fn(&[c64]) -> Vec<c64>,
     done: &dyn Fn(&[c64]) -> bool,
     mut arap_history: Option<&mut Vec<f64>>,
+    guard: bool,
 ) -> Minimized {
     const MEMORY: usize = 8;
     let mut g = Vec::new();
@@ -153,8 +208,13 @@ pub(crate) fn lbfgs(
             hist.clear();
             continue;
         }
-        // Backtracking (Armijo).
-        let mut t = 1.0;
+        // Backtracking (Armijo); with `guard`, from at most 0.9 times the step
+        // at which a positive triangle would degenerate.
+        let mut t = if guard {
+            (0.9 * max_step(mesh, space, frames, x, &d)).min(1.0)
+        } else {
+            1.0
+        };
         let mut accepted = None;
         for _ in 0..40 {
             let trial: Vec<c64> = x.iter().zip(&d).map(|(xi, di)| xi + di * t).collect();
@@ -250,5 +310,46 @@ mod tests {
             (fd - an).abs() < 1e-5 * an.abs().max(1.0),
             "finite difference {fd} vs gradient {an}"
         );
+    }
+
+    /// `max_step` finds where a shrinking triangle degenerates.
+    #[test]
+    fn max_step_stops_at_the_degenerate_triangle() {
+        let m = ManifoldMesh::new(3, &[[0u32, 1, 2]]).unwrap();
+        let p: VertexData<[f64; 3]> = VertexData::from_vec(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
+        let seams = EdgeData::from_elem(false, m.n_edges());
+        let k = EdgeData::from_elem(0u8, m.n_edges());
+        let space = SeamlessSpace::new(
+            &m,
+            Seams {
+                seams: &seams,
+                k: &k,
+                chains: &[],
+                cones: &[],
+            },
+        )
+        .unwrap();
+        let frames = crate::arap::frames(&m, &p).unwrap();
+        // Moving the apex (0, 1) straight down by 2 t flattens it at t = 1/2.
+        let x: Vec<c64> = space
+            .unknowns()
+            .iter()
+            .map(|u| match u {
+                crate::seamless::Unknown::Vertex(v) => c64::new(p[*v][0], p[*v][1]),
+                crate::seamless::Unknown::Translation(_) => c64::new(0.0, 0.0),
+            })
+            .collect();
+        let d: Vec<c64> = space
+            .unknowns()
+            .iter()
+            .map(|u| match u {
+                crate::seamless::Unknown::Vertex(v) if v.index() == 2 => c64::new(0.0, -2.0),
+                _ => c64::new(0.0, 0.0),
+            })
+            .collect();
+        let t = max_step(&m, &space, &frames, &x, &d);
+        assert!((t - 0.5).abs() < 1e-12, "{t}");
+        let back: Vec<c64> = d.iter().map(|v| -v).collect();
+        assert_eq!(max_step(&m, &space, &frames, &x, &back), f64::INFINITY);
     }
 }

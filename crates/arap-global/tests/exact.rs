@@ -68,3 +68,31 @@ fn lscm_start_converges_to_the_same_exact_map() {
     assert!(h[0] > 1e-3, "{h:?}");
     assert!(*h.last().unwrap() < 1e-18, "{h:?}");
 }
+
+/// The conformal start with weighted cone fans and the step guard: on the
+/// exactly flat cube (phi = 0 up to round-off) the targets are consistent, so
+/// the weighted global step is still the exact map.
+#[test]
+fn conformal_weighted_start_is_exact_on_the_cube() {
+    let (m, p) = load("cube.obj");
+    let s = setup(&m, &p, exact_cones(&m, &p));
+    for init in [Init::Conformal, Init::ConformalScale, Init::CrossField] {
+        let cfg = ArapConfig {
+            init,
+            cone_weight: 10.0,
+            cone_rings: 2,
+            step_guard: true,
+            ..ArapConfig::default()
+        };
+        let r = run(&m, &p, &s, &cfg);
+        let mt = &r.metrics;
+        assert!(mt.max_distortion < 1e-9, "{init:?}: {mt:?}");
+        assert!(
+            r.result.energy_history[0] < 1e-18,
+            "{init:?}: {:?}",
+            r.result.energy_history
+        );
+        assert!(mt.max_cone_angle_error < 1e-9, "{init:?}: {mt:?}");
+        assert_eq!((mt.flipped, mt.folded_cones, mt.branch_points), (0, 0, 0), "{init:?}");
+    }
+}

@@ -43,6 +43,17 @@ fn main() -> ExitCode {
         let (payload, gens) = artifact::compute(&loaded.mesh, &loaded.positions).map_err(StageError::input)?;
 
         let mut diagnostics = Vec::new();
+        // Every stage uses the mollified metric; say when it differs from the
+        // Euclidean one (provenance diagnostics do not change the schema).
+        let moll = discrete_geometry::Geometry::mollified(&loaded.mesh, &loaded.positions)
+            .map_err(StageError::input)?
+            .mollification();
+        if moll.epsilon > 0.0 {
+            diagnostics.push(format!(
+                "mollified: {} near-degenerate faces; every edge length + {:e} (delta {:e})",
+                moll.faces, moll.epsilon, moll.delta
+            ));
+        }
         for (i, c) in payload.components.iter().enumerate() {
             let handles = gens
                 .iter()
@@ -74,6 +85,13 @@ fn main() -> ExitCode {
         );
         incflat_stage::write_output(&args.output, &prov, &payload)?;
         note(&summary(&payload, &loaded.mesh));
+        if moll.epsilon > 0.0 {
+            note(&format!(
+                "  mollified metric: {} near-degenerate faces (triangle inequality margin below {:.3e}); \
+                 every edge length + {:.3e}",
+                moll.faces, moll.delta, moll.epsilon
+            ));
+        }
         Ok(())
     })
 }

@@ -4,7 +4,7 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use arap_global::{parametrize, ArapConfig, Parametrization, Seams};
+use arap_global::{parametrize_with_phi, ArapConfig, Parametrization, Seams};
 use cross_field::{cross_field, seam_chains, seam_rotations, SeamChain, SeamRotations};
 use discrete_geometry::{generator_loops, tree_cotree, Geometry};
 use incflat_mesh::{FaceData, ManifoldMesh, VertexData, VertexId};
@@ -37,6 +37,8 @@ pub struct Setup {
     pub chains: Vec<SeamChain>,
     pub theta: FaceData<f64>,
     pub cones: Vec<(VertexId, i32)>,
+    /// The log scale factor of the cones' conformal metric (cone-round).
+    pub phi: VertexData<f64>,
 }
 
 /// Seams, chains and cross-field for the given cones (loop holonomies rounded
@@ -57,11 +59,12 @@ pub fn setup(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, cones: Vec<(VertexId, i
         chains,
         theta: field.theta,
         cones,
+        phi: r.phi,
     }
 }
 
 pub fn run(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, s: &Setup, cfg: &ArapConfig) -> Parametrization {
-    parametrize(
+    parametrize_with_phi(
         m,
         p,
         Seams {
@@ -71,6 +74,7 @@ pub fn run(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, s: &Setup, cfg: &ArapConf
             cones: &s.cones,
         },
         &s.theta,
+        Some(&s.phi),
         cfg,
     )
     .unwrap()
