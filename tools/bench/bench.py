@@ -1572,12 +1572,12 @@ class Bench:
                  "`flip_penalty = 1000`). Every (e) mesh with folded cones, then controls without. arap-global on "
                  f"the same artifacts as (e), {self.args.runs} runs each, side by side with (e)'s default runs; "
                  "wall = median; folded cones, branch points, flips and mean d_T from the PARM summary; "
-                 f"\"seamless\" and \"cones ok\" (every cone's angle as prescribed, mod nothing) from the evaluator.")
+                 "\"seamless\" from the evaluator.")
         L.append("")
         hdr = ["mesh", "F", "default: folded", "branch pts", "mean d_T", "wall s", "preset: folded", "branch pts",
                "flipped", "mean d_T", "Δ mean", "wall s", "time ratio", "seamless", "notes"]
         L.append("| " + " | ".join(hdr) + " |")
-        L.append("|---|---:|" + "---:|" * 12 + "---|---|")
+        L.append("|---|---:|" + "---:|" * 11 + "---|---|")
         tot = {"d": 0, "p": 0}
         for n in getattr(self, "fold_meshes", []):
             d, x = self.param.get(n) or {}, self.folds.get(n) or {}
