@@ -502,7 +502,49 @@ fn global_system(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<F
             push_outer(&mut trip, &q, fr.half_cot[c]);
         }
     }
-    System::new(space.n_unknowns(), &trip)
+    System::new(space.n_unknowns(), &trip).map_err(|e| match e {
+        // The matrix is block diagonal by component: name the failing block.
+        ArapError::Factorization(msg) => match failing_component(&trip, &unknown_components(mesh, space)) {
+            Some(c) => ArapError::Factorization(format!("component {c}: {msg}")),
+            None => ArapError::Factorization(msg),
+        },
+        other => other,
+    })
+}
+
+/// The component of every unknown (that of the faces whose wedges use it).
+fn unknown_components(mesh: &ManifoldMesh, space: &SeamlessSpace) -> Vec<usize> {
+    let cw = space.cut().corner_wedge().as_slice();
+    let mut comp = vec![0; space.n_unknowns()];
+    for f in mesh.face_ids() {
+        for i in 0..3 {
+            for &(j, _) in space.row(cw[3 * f.index() + i] as usize) {
+                comp[j as usize] = mesh.face_component(f).index();
+            }
+        }
+    }
+    comp
+}
+
+/// For a failed factorization of a block-diagonal matrix (`comp[i]`: the
+/// block of unknown `i`): the first block that does not factorize on its own
+/// (`None` if every block does). Only on the error path.
+fn failing_component(trip: &[Triplet<usize, usize, c64>], comp: &[usize]) -> Option<usize> {
+    let n_comp = comp.iter().max().map_or(0, |&c| c + 1);
+    let mut local = vec![0usize; comp.len()];
+    let mut size = vec![0usize; n_comp];
+    for (i, &c) in comp.iter().enumerate() {
+        local[i] = size[c];
+        size[c] += 1;
+    }
+    (0..n_comp).find(|&c| {
+        let block: Vec<_> = trip
+            .iter()
+            .filter(|t| comp[t.row] == c && comp[t.col] == c)
+            .map(|t| Triplet::new(local[t.row], local[t.col], t.val))
+            .collect();
+        System::new(size[c], &block).is_err()
+    })
 }
 
 /// Fails with [`ArapError::NonFinite`] naming the component of the first face
@@ -930,6 +972,32 @@ pub fn layout_components(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &mut [c
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    /// A failed factorization names the block (component) that fails alone.
+    #[test]
+    fn failing_component_finds_the_indefinite_block() {
+        let one = c64::new(1.0, 0.0);
+        // Block 0: unknowns 0, 2 (positive definite); block 1: unknowns 1, 3,
+        // [[1, 2], [2, 1]] (indefinite).
+        let trip = vec![
+            Triplet::new(0, 0, one * 2.0),
+            Triplet::new(2, 2, one * 2.0),
+            Triplet::new(0, 2, one),
+            Triplet::new(2, 0, one),
+            Triplet::new(1, 1, one),
+            Triplet::new(3, 3, one),
+            Triplet::new(1, 3, one * 2.0),
+            Triplet::new(3, 1, one * 2.0),
+        ];
+        assert!(System::new(4, &trip).is_err());
+        assert_eq!(failing_component(&trip, &[0, 1, 0, 1]), Some(1));
+        // Both blocks positive definite: nothing to name.
+        let mut pd = trip.clone();
+        pd[4] = Triplet::new(1, 1, one * 3.0);
+        pd[5] = Triplet::new(3, 3, one * 3.0);
+        assert!(System::new(4, &pd).is_ok());
+        assert_eq!(failing_component(&pd, &[0, 1, 0, 1]), None);
+    }
 
     /// A non-finite UV is reported with the component it appeared in.
     #[test]

@@ -99,3 +99,38 @@ fn smooth_surfaces_get_a_finite_smooth_field() {
         field.energy
     );
 }
+
+/// The intrinsic transport angles (from corner angles) are the extrinsic ones:
+/// the angle between the faces' first-edge frames across each edge, measured
+/// in 3D about the face normals.
+#[test]
+fn intrinsic_transport_angles_match_the_extrinsic_ones() {
+    use discrete_geometry::vec3::{cross, dot, sub};
+    use std::f64::consts::{PI, TAU};
+    for file in ["torus.obj", "icosphere.obj", "annulus.obj"] {
+        let (m, p) = load(file);
+        let g = Geometry::new(&m, &p).unwrap();
+        let kappa = cross_field::transport_angles(&m, g.corner_angles());
+        let angle_in_face = |f: incflat_mesh::FaceId, d: [f64; 3]| {
+            let [a, b, c] = m.face_vertices(f);
+            let e1 = sub(p[b], p[a]);
+            let perp = cross(cross(e1, sub(p[c], p[a])), e1);
+            (dot(d, perp) / dot(perp, perp).sqrt()).atan2(dot(d, e1) / dot(e1, e1).sqrt())
+        };
+        let mut checked = 0;
+        for e in m.edges() {
+            let (f0, Some(f1)) = m.edge_faces(e) else {
+                assert_eq!(kappa[e], 0.0);
+                continue;
+            };
+            let h = m.edge_halfedge(e);
+            let d = sub(p[m.tip(h)], p[m.tail(h)]);
+            let k = angle_in_face(f1, d) - angle_in_face(f0, d);
+            let want = (k + PI).rem_euclid(TAU) - PI;
+            let diff = (kappa[e] - want + PI).rem_euclid(TAU) - PI;
+            assert!(diff.abs() < 1e-12, "{file}: edge {e}: {} vs {want}", kappa[e]);
+            checked += 1;
+        }
+        assert!(checked > 100, "{file}");
+    }
+}

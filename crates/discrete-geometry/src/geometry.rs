@@ -17,7 +17,8 @@
 //! `d = b^2 + c^2 - a^2 = 2 b c cos(theta)` and `4A = 2 b c sin(theta)`. Then
 //! - `theta = atan2(4A, d)` (accurate for small, right and near-straight angles
 //!   of well-shaped triangles; never NaN). In slivers, where `d` cancels, the
-//!   angle comes from Kahan's needle-safe formula instead (`kahan_angle`). In a zero-area triangle the angles are `0` or `pi`, `pi/2` for the
+//!   angle comes from Kahan's needle-safe formula instead (`kahan_angle`). In a
+//!   zero-area triangle the angles are `0` or `pi`, `pi/2` for the
 //!   two corners next to a zero-length edge, and `pi/3` when all lengths are 0, so
 //!   the three angles always sum to `pi`;
 //! - `cot(theta) = d / (4A)` (undefined, hence an error, when `A = 0`).
@@ -58,8 +59,9 @@
 //! so every intrinsic triangle has positive area and finite cotangents. The
 //! connectivity is unchanged, so a map computed on the mollified metric is a
 //! map of the input triangles. `eps = 0` (nothing changes) on a mesh whose
-//! triangles all have margin `>= delta`: of the shared corpus only meshes with
-//! caps of about 179 degrees or more or zero-area faces are touched.
+//! triangles all have margin `>= delta`: with the default `MOLLIFY_DELTA_REL`
+//! of the shared corpus only bunny_closed (4 hole-fill caps) and
+//! capsule_degenerate (200 zero-area faces) are touched.
 //! [`Geometry::mollified`] is the geometry every pipeline stage uses.
 
 use std::cell::OnceCell;
@@ -286,7 +288,11 @@ fn for_each_triangle(
 }
 
 /// Default relative mollification tolerance: `delta = MOLLIFY_DELTA_REL *
-/// (mean edge length)` (the value Sharp & Crane suggest).
+/// (mean edge length)`. Sharp & Crane use `1e-4`; that moves the near-180
+/// degree caps of real meshes by up to about 2 degrees, enough to change the
+/// cone set the greedy flattening picks, while `1e-6` leaves those meshes'
+/// results unchanged and still gives zero-area faces a positive area
+/// (ARCHITECTURE.md, discrete-geometry).
 pub const MOLLIFY_DELTA_REL: f64 = 1e-6;
 
 /// What intrinsic mollification did (see the module docs).
