@@ -1003,18 +1003,7 @@ mod tests {
     #[test]
     fn non_finite_values_name_their_component() {
         let m = ManifoldMesh::new(6, &[[0u32, 1, 2], [3, 4, 5]]).unwrap();
-        let seams = incflat_mesh::EdgeData::from_elem(false, m.n_edges());
-        let k = incflat_mesh::EdgeData::from_elem(0u8, m.n_edges());
-        let space = SeamlessSpace::new(
-            &m,
-            crate::Seams {
-                seams: &seams,
-                k: &k,
-                chains: &[],
-                cones: &[],
-            },
-        )
-        .unwrap();
+        let space = SeamlessSpace::without_seams(&m);
         let mut uv = vec![c64::new(0.5, 0.5); space.n_wedges()];
         assert_eq!(check_finite(&m, &space, &uv, 3), Ok(()));
         // Face 1, corner 2 (corner 3 * 1 + 2).

@@ -544,6 +544,20 @@ impl SeamlessSpace {
         })
     }
 
+    /// The space of a mesh without seams or cones (tests).
+    #[cfg(test)]
+    pub(crate) fn without_seams(mesh: &ManifoldMesh) -> Self {
+        let seams = EdgeData::from_elem(false, mesh.n_edges());
+        let k = EdgeData::from_elem(0u8, mesh.n_edges());
+        let s = Seams {
+            seams: &seams,
+            k: &k,
+            chains: &[],
+            cones: &[],
+        };
+        Self::new(mesh, s).expect("a mesh without seams has a seamless space")
+    }
+
     /// The cut mesh (wedges).
     pub fn cut(&self) -> &CutMesh {
         &self.cut

@@ -255,8 +255,7 @@ pub(crate) fn lbfgs(
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::seamless::Seams;
-    use incflat_mesh::{EdgeData, VertexData};
+    use incflat_mesh::VertexData;
 
     /// The gradient matches central differences of the objective, with the
     /// penalty active (some triangles inverted).
@@ -265,18 +264,7 @@ mod tests {
         let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join("disk.obj")).unwrap();
         let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
         let (m, p) = (c.mesh, VertexData::from_vec(c.positions));
-        let seams = EdgeData::from_elem(false, m.n_edges());
-        let k = EdgeData::from_elem(0u8, m.n_edges());
-        let space = SeamlessSpace::new(
-            &m,
-            Seams {
-                seams: &seams,
-                k: &k,
-                chains: &[],
-                cones: &[],
-            },
-        )
-        .unwrap();
+        let space = SeamlessSpace::without_seams(&m);
         let frames = crate::arap::frames(&m, &p).unwrap();
         // A deterministic pseudo-random map, far from isometric.
         let mut seed = 12345u64;
@@ -317,18 +305,7 @@ mod tests {
     fn max_step_stops_at_the_degenerate_triangle() {
         let m = ManifoldMesh::new(3, &[[0u32, 1, 2]]).unwrap();
         let p: VertexData<[f64; 3]> = VertexData::from_vec(vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]);
-        let seams = EdgeData::from_elem(false, m.n_edges());
-        let k = EdgeData::from_elem(0u8, m.n_edges());
-        let space = SeamlessSpace::new(
-            &m,
-            Seams {
-                seams: &seams,
-                k: &k,
-                chains: &[],
-                cones: &[],
-            },
-        )
-        .unwrap();
+        let space = SeamlessSpace::without_seams(&m);
         let frames = crate::arap::frames(&m, &p).unwrap();
         // Moving the apex (0, 1) straight down by 2 t flattens it at t = 1/2.
         let x: Vec<c64> = space
