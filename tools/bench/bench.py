@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """incflat benchmark, in one run: (a) flattening time (incremental vs naive),
 (b) candidate quality (safeguarded default vs the paper's literal loop),
-(c) scaling, (d) rounding, and for the complete pipeline (Makefile command
-lines, config/*.toml): (e) the final parametrization of every clean shared mesh
+(c) scaling, (d) rounding (the paper's greedy rounding alone, and the default
+config/cone-round.toml, which relocates cones after it), and for the complete
+pipeline (Makefile command lines, config/*.toml; cone-round with cone
+relocation): (e) the final parametrization of every clean shared mesh
 (distortion, flips, and the independent evaluator's seamless / cone verdict),
 (f) ARAP initialization (cross-field vs LSCM start: iterations to 1% of the
 final energy), (g) the MI-ARAP comparison (external cone sets vs our cones on
@@ -542,64 +544,127 @@ class Bench:
         rec[mode] = summ
         return summ
 
+    ROUND_MODES = (("greedy", "the paper's greedy rounding alone"),
+                   ("default", "config/cone-round.toml as is (cone relocation on)"),
+                   ("naive", "the naive solver, greedy rounding alone"))
+
+    def round_cfg(self, mode: str) -> Path:
+        """The cone-round config of one (d) run: `default` is the snapshot of
+        config/cone-round.toml as is (what the pipeline runs: greedy rounding, then
+        cone relocation); `greedy` is it with `relocate = false` (the paper's
+        rounding alone); `naive` also with `solver = "naive"`."""
+        if mode == "default":
+            return self.pipe_cfg["cone-round"]
+        over = {"relocate": False}
+        if mode == "naive":
+            over = {"solver": "naive", "relocate": False}
+        return self.derived_cfg("cone-round", f"round-{mode}.toml", **over)
+
+    @staticmethod
+    def parse_relocation(stderr: str) -> dict | None:
+        """cone-round's relocation lines (one per component), summed over the
+        components: moves, sweeps, solves, energy before / after."""
+        pat = (r"component (\d+): relocation: (\d+) moves? in (\d+) sweeps? \((\d+) solves?\), "
+               r"energy ([-+0-9.eE]+) -> ([-+0-9.eE]+)")
+        comps = [m.groups() for m in re.finditer(pat, stderr)]
+        if not comps:
+            return None
+        return {"components": len(comps), "moves": sum(int(c[1]) for c in comps),
+                "sweeps": sum(int(c[2]) for c in comps), "solves": sum(int(c[3]) for c in comps),
+                "energy_before": sum(float(c[4]) for c in comps), "energy_after": sum(float(c[5]) for c in comps)}
+
     def round_cones(self, name) -> dict:
         """cone-round round on the incremental CAND artifact: median of `runs`
-        (incremental), one naive run for the ratio."""
+        of the paper's greedy rounding (config/cone-round.toml with `relocate =
+        false`), median of `runs` of the default (config/cone-round.toml as is:
+        greedy rounding, then cone relocation), and one naive run (greedy rounding
+        alone) for the naive / incremental ratio."""
         rec = self.results.setdefault(name, {})
         flat = self.flatten(name, "incremental")
         d = self.mesh_dir(name)
-        out = {"ok": False, "runs": []}
+        out = {"ok": False, "runs": [], "notes": []}
         rec["round"] = out
         if not flat.get("ok"):
             out["error"] = "flattening failed"
             return out
-        for solver, n in (("incremental", self.args.runs), ("naive", 1)):
+        reloc = []
+        for mode, n in (("greedy", self.args.runs), ("default", self.args.runs), ("naive", 1)):
             for i in range(n):
-                log(f"{name}: cone-round {solver} run {i + 1}/{n}")
-                art = d / f"cones-{solver}.art"
+                log(f"{name}: cone-round {mode} run {i + 1}/{n}")
+                art = d / f"cones-{mode}.art"
                 argv = [str(self.bin / "cone-round"), "round", "--mesh", str(d / "mesh.art"), "--geometry",
-                        str(d / "geometry.art"), "--candidates", str(d / "cand-incremental.art"), "-o", str(art)]
-                if solver == "naive":
-                    cfg = d / "round-naive.toml"
-                    cfg.write_text('solver = "naive"\n')
-                    argv += ["--config", str(cfg)]
+                        str(d / "geometry.art"), "--candidates", str(d / "cand-incremental.art"), "-o", str(art),
+                        "--config", str(self.round_cfg(mode))]
                 r = self.runner.run(argv, self.args.timeout)
-                out["runs"].append({"solver": solver, "wall": r["wall"], "rc": r["rc"]})
+                out["runs"].append({"mode": mode, "wall": r["wall"], "rc": r["rc"]})
                 if r["rc"] != 0:
-                    out["error"] = f"{solver}: rc={r['rc']}: {last_line(r['stderr'])}"
+                    out["error"] = f"{mode}: rc={r['rc']}: {last_line(r['stderr'])}"
                     return out
-        j = self.inspect(d / "cones-incremental.art")
-        s = (j or {}).get("summary", {})
-        out["cones"] = s.get("cones", {}).get("count")
-        out["by_k"] = s.get("cones", {}).get("by_k", {})
-        out["wall"] = median([r["wall"] for r in out["runs"] if r["solver"] == "incremental"])
-        out["naive_wall"] = median([r["wall"] for r in out["runs"] if r["solver"] == "naive"])
+                rl = self.parse_relocation(r["stderr"])
+                if mode == "default":
+                    reloc.append(rl)
+                elif rl is not None:
+                    out["notes"].append(f"{mode} run relocated cones")
+        walls = lambda mode: median([r["wall"] for r in out["runs"] if r["mode"] == mode])  # noqa: E731
+        for mode in ("greedy", "default"):
+            s = (self.inspect(d / f"cones-{mode}.art") or {}).get("summary", {})
+            c = s.get("cones", {})
+            out[mode] = {"cones": c.get("count"), "by_k": c.get("by_k", {}), "wall": walls(mode)}
+        out["naive_wall"] = walls("naive")
+        out["relocation"] = reloc[0] if reloc else None
+        if reloc and reloc[0] is None:
+            out["notes"].append("no relocation line in the default run's stderr")
+        if any(x != reloc[0] for x in reloc[1:]):
+            out["notes"].append("relocation differs between runs")
+        g_, d_ = out["greedy"], out["default"]
+        if (g_["cones"], g_["by_k"]) != (d_["cones"], d_["by_k"]):
+            out["notes"].append(f"default: {d_['cones']} cones ("
+                                + ", ".join(f"{k}: {v}" for k, v in sorted(d_["by_k"].items(), key=lambda kv: int(kv[0])))
+                                + ")")
         out["ok"] = True
         return out
 
     def report_rounding(self) -> list[str]:
         L = ["## (d) Rounding (cone-round)", "",
-             "`cone-round round` on the safeguarded candidates of (b): whole-process wall time, median of "
-             f"{self.args.runs} runs (incremental solver), the naive solver once; cones by index k; the paper's "
-             "T_rnd and N_final (Table 1). Targets: fandisk <= 0.5 s, elephant and bunny_closed <= 3 s, every "
-             "cone k = +-1, and on fandisk / elephant a cone count between the paper's and twice it.", "",
-             "| mesh | F | cones | by k | wall s | naive wall s | naive / incr. | paper T_rnd s | paper N_final | target s | meets |",
-             "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---|"]
+             "`cone-round round` on the safeguarded candidates of (b), whole-process wall time. **Greedy**: the "
+             "paper's greedy rounding alone (config/cone-round.toml with `relocate = false`), median of "
+             f"{self.args.runs} runs (incremental solver), and the naive solver once (also `relocate = false`); "
+             "cones by index k of the greedy rounding; the paper's T_rnd and N_final (Table 1). Targets (on the "
+             "greedy rounding): fandisk <= 0.5 s, elephant and bunny_closed <= 3 s, every cone k = +-1, and on "
+             "fandisk / elephant a cone count between the paper's and twice it. **Default**: config/cone-round.toml "
+             f"as is, as the pipeline runs it, median of {self.args.runs} runs: after the greedy rounding, cone "
+             "relocation (crates/cone-round/src/relocate.rs; **not in the paper**) moves cones to neighbouring "
+             "vertices while that lowers the rounding energy sum A phi^2; moves and sweeps, and that energy before "
+             "-> after relocation, from cone-round's stderr (summed over components); default / greedy = the "
+             "time ratio. No target for the default; the effect of relocation on distortion shows in the "
+             "pipeline section (e), which runs config/cone-round.toml as is.", "",
+             "| mesh | F | greedy cones | greedy by k | greedy wall s | naive wall s | naive / greedy | "
+             "paper T_rnd s | paper N_final | target s (greedy) | meets | default wall s | default / greedy | "
+             "relocation moves (sweeps) | energy before -> after | notes |",
+             "|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|---|---|"]
         for n in getattr(self, "rounding", []):
             r = self.results.get(n, {}).get("round", {})
             m = self.meta(n)
             p = PAPER.get(n, {})
             if not r.get("ok"):
-                L.append(f"| {n} | {m.get('F')} | failed: {cell(str(r.get('error')))} | | | | | | | | ✗ |")
+                L.append(self.fail_row([n, m.get("F")], 16, r.get("error"), 10))
                 continue
-            byk = ", ".join(f"{k}: {v}" for k, v in sorted(r["by_k"].items(), key=lambda kv: int(kv[0])))
-            ok = r["wall"] <= ROUND_TARGETS.get(n, float("inf")) and all(abs(int(k)) == 1 for k in r["by_k"])
+            gr, de = r["greedy"], r["default"]
+            byk = ", ".join(f"{k}: {v}" for k, v in sorted(gr["by_k"].items(), key=lambda kv: int(kv[0])))
+            ok = gr["wall"] <= ROUND_TARGETS.get(n, float("inf")) and all(abs(int(k)) == 1 for k in gr["by_k"])
             if "cones" in p:
-                ok = ok and p["cones"] <= (r["cones"] or 0) <= 2 * p["cones"]
-            ratio = r["naive_wall"] / r["wall"] if r["wall"] else None
-            L.append(f"| {n} | {m.get('F')} | {r['cones']} | {byk} | {fmt(r['wall'])} | {fmt(r['naive_wall'])} | "
+                ok = ok and p["cones"] <= (gr["cones"] or 0) <= 2 * p["cones"]
+            ratio = r["naive_wall"] / gr["wall"] if gr["wall"] else None
+            rl = r.get("relocation")
+            notes = list(r.get("notes") or [])
+            if rl and rl["components"] > 1:
+                notes.append(f"relocation summed over {rl['components']} components")
+            mv = f"{rl['moves']} ({rl['sweeps']})" if rl else "–"
+            en = f"{sci(rl['energy_before'], 3)} -> {sci(rl['energy_after'], 3)}" if rl else "–"
+            L.append(f"| {n} | {m.get('F')} | {gr['cones']} | {byk} | {fmt(gr['wall'])} | {fmt(r['naive_wall'])} | "
                      f"{fmt(ratio, 1)}× | {fmt(p.get('t_rnd'))} | {p.get('cones', '–')} | "
-                     f"{fmt(ROUND_TARGETS.get(n))} | {'✓' if ok else '✗'} |")
+                     f"{fmt(ROUND_TARGETS.get(n))} | {'✓' if ok else '✗'} | {fmt(de['wall'])} | "
+                     f"{ratio_txt(de['wall'], gr['wall'])} | {mv} | {en} | {cell('; '.join(notes))} |")
         L.append("")
         return L
 
@@ -799,20 +864,20 @@ class Bench:
             res["eval"] = self.export_eval(pipe["dir"], res["param"], src)
         return res
 
-    def derived_arap_cfg(self, file_name: str, **over) -> Path:
-        """The Makefile's arap-global config (snapshot) with some fields overridden,
-        so that fields added to config/arap-global.toml later carry over."""
+    def derived_cfg(self, stage: str, file_name: str, **over) -> Path:
+        """The Makefile's config of `stage` (snapshot) with some fields overridden,
+        so that fields added to config/<stage>.toml later carry over."""
         path = self.work / "config" / file_name
         if path.exists():
             return path
         base = {}
         try:
             import tomllib
-            base = tomllib.loads(read_text(self.pipe_cfg["arap-global"]))
+            base = tomllib.loads(read_text(self.pipe_cfg[stage]))
         except (ImportError, ValueError) as e:
-            log(f"could not read {self.pipe_cfg['arap-global']} ({e}): {file_name} has only the overridden fields")
+            log(f"could not read {self.pipe_cfg[stage]} ({e}): {file_name} has only the overridden fields")
         base.update(over)
-        lines = [f"# {PIPE_CONFIGS['arap-global']} with {', '.join(over)} overridden (tools/bench/bench.py)"]
+        lines = [f"# {PIPE_CONFIGS[stage]} with {', '.join(over)} overridden (tools/bench/bench.py)"]
         for k, v in base.items():
             t = toml_value(v)
             if t is None:
@@ -821,6 +886,10 @@ class Bench:
             lines.append(f"{k} = {t}")
         path.write_text("\n".join(lines) + "\n")
         return path
+
+    def derived_arap_cfg(self, file_name: str, **over) -> Path:
+        """The Makefile's arap-global config (snapshot) with some fields overridden."""
+        return self.derived_cfg("arap-global", file_name, **over)
 
     def init_compare(self, name: str) -> dict:
         """(f): arap-global from the cross-field and from the LSCM start, tight tolerance, one run each."""
@@ -1055,7 +1124,8 @@ class Bench:
             + ", ".join(f"{b} `{d}`" for b, d in self.bin_digest.items()) + ")",
             f"- Peak memory: {'GNU time `%M` (max RSS, KiB)' if self.runner.gnu_time else 'os.wait4 ru_maxrss'}",
             f"- cone-flatten config: {'`' + self.args.config + '`' if self.args.config else 'built-in defaults (no `--config`)'}"
-            " in (a)–(d)",
+            " in (a)–(d); cone-round in (d): `config/cone-round.toml` (snapshot) with `relocate = false` "
+            "(greedy; the naive run also with `solver = \"naive\"`) and as is (default, cone relocation on)",
             "- Pipeline sections (e)–(h): the Makefile's command lines and configs, snapshotted at start ("
             + ", ".join(f"`{k}` `{v}`" for k, v in self.pipe_cfg_digest.items()) + "); evaluator "
             f"`{self.args.evaluator}` (`--json --input IN --seam-tol {g(SEAM_TOL)}`)"
@@ -1071,8 +1141,11 @@ class Bench:
           "run, measured sequentially (one process at a time). Times are medians of "
           f"{self.args.runs} runs unless stated. \"Flatten s\" is the `seconds` field of `cone-flatten --stats` "
           "(the flattening loop only, without artifact I/O); \"wall\" is the whole process. "
-          "(a)–(d) time the flattening and rounding stages; (e)–(h) run the complete pipeline with the "
-          "Makefile's command lines and configs (`config/*.toml`), from import to `param.obj`: (e) the final "
+          "(a)–(d) time the flattening and rounding stages ((d): the paper's greedy rounding alone, and "
+          "`config/cone-round.toml` as is, which relocates cones after the greedy rounding; relocation is not "
+          "in the paper); (e)–(h) run the complete pipeline with the "
+          "Makefile's command lines and configs (`config/*.toml`; so cone-round rounds greedily, then "
+          "relocates cones), from import to `param.obj`: (e) the final "
           "parametrization of every clean shared mesh, checked by the independent evaluator "
           "(`evalparam.py`), (f) the cross-field vs LSCM start of arap-global, (g) external (MI) cone sets "
           "against our cones on the same mesh, (h) whole-pipeline and arap-global time targets.")
@@ -1282,7 +1355,9 @@ class Bench:
         L.append("Every clean mesh of /work/shared/meshes (index.json without dirty/; large/igea_268k only with "
                  "`--with-igea`) through the Makefile chain mesh-io import → discrete-geometry → cone-flatten → "
                  "cone-round round → cross-field → arap-global → mesh-io export (OBJ), with the Makefile's configs "
-                 f"({self.arap_cfg_text()}). From the PARM summary (`incflat-inspect --json`): cones, seam edges, "
+                 f"({self.arap_cfg_text()}; `config/cone-round.toml` as is: the paper's greedy rounding, then "
+                 "cone relocation to neighbouring vertices while that lowers sum A phi^2, which is not in the paper, "
+                 "see (d)). From the PARM summary (`incflat-inspect --json`): cones, seam edges, "
                  "arap-global iterations (in parentheses: iterations until the energy is within 1% of the final "
                  "one, from its stderr line; * = not converged), and the per-triangle distortion "
                  "d_T = min_R ‖J − R‖_F: mean, area-weighted mean, fraction of triangles with d_T < 0.2, max, "
@@ -1413,8 +1488,11 @@ class Bench:
         L.append("Paper section 7 (Figure 17; Table 1, D_MI vs D_final): ARAP on the cones of the mixed-integer "
                  "method (MI-ARAP) gives a higher distortion than ARAP on our cones, in every instance. Here the "
                  "external cone sets of /work/shared/external-cones (see its README.md) are imported with "
-                 "`cone-round import`, and our own cones are computed (cone-flatten, cone-round round) on the same "
-                 "mesh file; both then go through cross-field, arap-global, export and the evaluator as in (e) "
+                 "`cone-round import`, and our own cones are computed (cone-flatten, cone-round round with "
+                 "`config/cone-round.toml`: the paper's greedy rounding, then cone relocation, which is not in the "
+                 "paper, see (d)) on the same "
+                 "mesh file (the imported cones are used as given: `cone-round import` does not relocate them); "
+                 "both then go through cross-field, arap-global, export and the evaluator as in (e) "
                  "(OFF meshes are converted to OBJ, same vertex and face order, for the evaluator's `--input`). "
                  "One run each; F, cones, distortion and flips from the PARM summary, \"seamless\" from the "
                  f"evaluator at {g(SEAM_TOL)}. **Target: our mean d_T ≤ the imported cones' mean d_T.**")

@@ -7,7 +7,7 @@
 mod common;
 
 use arap_global::{metrics::cone_angle_errors, ArapConfig};
-use common::{load, pipeline_cones, run, setup};
+use common::{greedy_cones, load, pipeline_cones, run, setup};
 
 #[test]
 fn every_clean_fixture_is_seamless_with_monotone_energy() {
@@ -109,8 +109,9 @@ fn two_components_are_laid_out_without_overlap() {
 }
 
 /// Folds on a shared mesh whose local-global ARAP minimum folds two cone fans
-/// (torus_4k: two cones of index -1 at nearly flat vertices, one fan with an
-/// inverted triangle, one closed to pi/2 next to a branch point): local-global
+/// (torus_4k with the greedy rounding's cones, without relocation, which moves
+/// these cones away: two cones of index -1 at nearly flat vertices, one fan
+/// with an inverted triangle, one closed to pi/2 next to a branch point): local-global
 /// without repair has flipped triangles and folded cones; local-global with the
 /// flip repair has no flipped triangle; the default fold-aware minimization has
 /// neither flips nor folded cones nor branch points, with about the same
@@ -128,7 +129,7 @@ fn cone_fans_of_torus_4k_do_not_fold() {
     };
     let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
     let (m, p) = (c.mesh, incflat_mesh::VertexData::from_vec(c.positions));
-    let s = setup(&m, &p, pipeline_cones(&m, &p));
+    let s = setup(&m, &p, greedy_cones(&m, &p));
     let lg = ArapConfig {
         method: arap_global::arap::Method::LocalGlobal,
         ..ArapConfig::default()

@@ -5,6 +5,7 @@
 
 pub mod artifact;
 pub mod import;
+pub mod relocate;
 pub mod round;
 
 pub use round::{

@@ -66,6 +66,19 @@ enum Command {
         #[arg(long)]
         cones: PathBuf,
     },
+    /// Write the cones of a CONE artifact as our JSON cone file (input-file
+    /// vertex indices; docs/formats.md), e.g. to edit them and import them back.
+    Export {
+        /// The MESH artifact the cones belong to.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// The CONE artifact.
+        #[arg(long)]
+        cones: PathBuf,
+        /// The JSON file to write.
+        #[arg(short, long)]
+        output: PathBuf,
+    },
 }
 
 fn main() -> ExitCode {
@@ -73,7 +86,31 @@ fn main() -> ExitCode {
     incflat_stage::run(|| match &cli.command {
         Command::Round { common, candidates } => run(common, Source::Candidates(candidates)),
         Command::Import { common, cones } => run(common, Source::File(cones)),
+        Command::Export { mesh, cones, output } => export(mesh, cones, output),
     })
+}
+
+fn export(mesh: &Path, cones: &Path, output: &Path) -> Result<(), StageError> {
+    let (mesh_art, _) = incflat_stage::read_input::<Mesh>(mesh, "mesh")?;
+    let (cone_art, _) =
+        incflat_stage::read_input_for_mesh::<incflat_artifact::cones::Cones>(cones, "cones", &mesh_art.payload_digest)?;
+    let m = &mesh_art.payload;
+    let mut list = Vec::with_capacity(cone_art.payload.cones.len());
+    for c in &cone_art.payload.cones {
+        if c.vertex as usize >= m.input_vertex.len() {
+            return Err(StageError::input(anyhow::anyhow!(
+                "`{}`: cone vertex {} is out of range (the mesh has {} vertices)",
+                cones.display(),
+                c.vertex,
+                m.input_vertex.len()
+            )));
+        }
+        list.push((VertexId(c.vertex), c.k));
+    }
+    let text = cone_round::import::cones_to_json(&list, &m.input_vertex, m.vertex_of_input.len(), m.faces.len());
+    incflat_artifact::write_atomic(output, text.as_bytes())?;
+    note(&format!("cone-round export: {} cones -> {}", list.len(), output.display()));
+    Ok(())
 }
 
 enum Source<'a> {
@@ -146,12 +183,25 @@ fn run(common: &Common, source: Source<'_>) -> Result<(), StageError> {
     };
     let (loops, metric) =
         round_loops(&loaded.mesh, &loaded.positions, &rounded.phi, &stored.generators).map_err(numerical)?;
-    let diagnostics = match metric {
+    let mut diagnostics: Vec<String> = match metric {
         cone_round::HolonomyMetric::ScaledLengths => vec![],
         cone_round::HolonomyMetric::Linearized => vec![
             "loop holonomies use the linearized angles: the scaled edge lengths violate the triangle inequality".into(),
         ],
     };
+    for (i, c) in rounded.components.iter().enumerate() {
+        if let Some(r) = &c.relocation {
+            let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+            diagnostics.push(format!(
+                "component {i}: relocation: {} in {} ({}), energy {:.6e} -> {:.6e}",
+                plural(r.moves, "move"),
+                plural(r.sweeps, "sweep"),
+                plural(r.solves, "solve"),
+                r.energy_before,
+                r.energy_after
+            ));
+        }
+    }
     for d in &diagnostics {
         note(&format!("cone-round: {d}"));
     }

@@ -29,6 +29,8 @@ use cone_flatten::SolverChoice;
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
 
+use crate::relocate::{relocate_component, ClosedSolver, KktSolver};
+
 /// Options of the rounding stage.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -46,6 +48,13 @@ pub struct RoundConfig {
     /// closed component takes what Gauss-Bonnet leaves, split onto second-ring
     /// vertices if it exceeds the limit. `None`: any `|k| < 4`.
     pub max_index: Option<i32>,
+    /// After rounding, move cones to neighbouring vertices while that lowers
+    /// `sum A phi^2` (see [`crate::relocate`]; not in the paper). `false`: the
+    /// paper's greedy rounding alone.
+    pub relocate: bool,
+    /// At most this many relocation sweeps (each moves every cone at most once,
+    /// by one edge).
+    pub relocate_sweeps: usize,
 }
 
 impl Default for RoundConfig {
@@ -53,6 +62,8 @@ impl Default for RoundConfig {
         Self {
             solver: SolverChoice::Incremental,
             max_index: Some(1),
+            relocate: true,
+            relocate_sweeps: 100,
         }
     }
 }
@@ -118,6 +129,8 @@ pub struct ComponentCones {
     pub n_boundary_loops: usize,
     /// Final `sum A phi^2`.
     pub energy: f64,
+    /// What cone relocation did (`None`: not run).
+    pub relocation: Option<crate::relocate::Relocation>,
 }
 
 /// Rounded cones and the conformal metric they define.
@@ -370,6 +383,38 @@ pub fn round_candidates(
                 });
             }
         }
+        let mut relocation = None;
+        if cfg.relocate && cfg.relocate_sweeps > 0 && k_local.iter().any(|&k| k != 0) {
+            // The right-hand side of every interior vertex, including the one a
+            // closed component leaves unconstrained (its row is implied).
+            for i in (0..n).filter(|&i| p.interior[i]) {
+                rhs[i] = f64::from(k_local[i]) * FRAC_PI_2 - p.curvature[i];
+            }
+            let r = if closed {
+                let mut fast = ClosedSolver::new(p, comp)?;
+                relocate_component(p, &mut fast, &mut rhs, &mut k_local, cfg.relocate_sweeps, 1)?
+            } else {
+                // The search always uses the incremental solver (the naive one,
+                // a reference for the rounding, would refactor for every solve).
+                let mut own = None;
+                let s = match (&mut solver, cfg.solver) {
+                    (Some(s), SolverChoice::Incremental) => s,
+                    _ => own.insert(
+                        p.solver(SolverChoice::Incremental)
+                            .map_err(|source| RoundError::Solve { component: comp, source })?,
+                    ),
+                };
+                let mut kkt = KktSolver {
+                    solver: s,
+                    constrained: &constrained,
+                    component: comp,
+                };
+                relocate_component(p, &mut kkt, &mut rhs, &mut k_local, cfg.relocate_sweeps, 1)?
+            };
+            // The final metric from the accuracy-checked constrained solver.
+            lphi = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?.0;
+            relocation = Some(r);
+        }
         for (i, &k) in k_local.iter().enumerate() {
             if k.abs() >= 4 {
                 return Err(RoundError::ConeTooLarge { vertex: p.global[i], k });
@@ -394,6 +439,7 @@ pub fn round_candidates(
             four_chi,
             n_boundary_loops: topo[c].n_boundary_loops,
             energy: energy(p, &lphi),
+            relocation,
         });
     }
     cones.sort_by_key(|c| c.0);
@@ -472,6 +518,7 @@ pub fn metric_for_cones(
             four_chi,
             n_boundary_loops: topo[c].n_boundary_loops,
             energy: energy(p, &lphi),
+            relocation: None,
         });
     }
     let mut cones: Vec<(VertexId, i32)> = cones.iter().copied().filter(|c| c.1 != 0).collect();

@@ -26,9 +26,25 @@ pub fn exact_cones(m: &ManifoldMesh, p: &VertexData<[f64; 3]>) -> Vec<(VertexId,
 
 /// Cones from flattening and rounding with the default configurations.
 pub fn pipeline_cones(m: &ManifoldMesh, p: &VertexData<[f64; 3]>) -> Vec<(VertexId, i32)> {
+    rounded_cones(m, p, &cone_round::RoundConfig::default())
+}
+
+/// Cones from flattening and the paper's greedy rounding alone (no relocation).
+pub fn greedy_cones(m: &ManifoldMesh, p: &VertexData<[f64; 3]>) -> Vec<(VertexId, i32)> {
+    rounded_cones(
+        m,
+        p,
+        &cone_round::RoundConfig {
+            relocate: false,
+            ..Default::default()
+        },
+    )
+}
+
+fn rounded_cones(m: &ManifoldMesh, p: &VertexData<[f64; 3]>, cfg: &cone_round::RoundConfig) -> Vec<(VertexId, i32)> {
     let flat = cone_flatten::flatten(m, p, &cone_flatten::FlattenConfig::default()).unwrap();
     let ids: Vec<VertexId> = flat.candidates.iter().map(|c| c.0).collect();
-    let r = cone_round::round_candidates(m, p, &ids, &flat.phi, &cone_round::RoundConfig::default()).unwrap();
+    let r = cone_round::round_candidates(m, p, &ids, &flat.phi, cfg).unwrap();
     r.cones.clone()
 }
 

@@ -1,0 +1,237 @@
+//! Cone relocation (crates/cone-round/src/relocate.rs): exact energy changes,
+//! both solve paths, and known optimal cone positions.
+
+#![allow(clippy::unwrap_used)] // a test: panics are failures
+
+use std::f64::consts::FRAC_PI_2;
+
+use cone_flatten::problem::{local_problems, LocalProblem};
+use cone_flatten::{flatten, FlattenConfig, SolverChoice};
+use cone_round::relocate::{relocate_component, ClosedSolver, KktSolver, Relocation};
+use cone_round::{metric_for_cones, round_candidates, RoundConfig};
+use discrete_geometry::Geometry;
+use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
+
+fn mesh_of(t: &incflat_testkit::Mesh) -> (ManifoldMesh, VertexData<[f64; 3]>) {
+    (
+        ManifoldMesh::new(t.n_vertices(), &t.faces).unwrap(),
+        VertexData::from_vec(t.positions.clone()),
+    )
+}
+
+fn load_jittered(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {
+    let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(file)).unwrap();
+    let c = mesh_io::clean(&read.raw, &mesh_io::CleanOptions::default()).unwrap();
+    let mut p = VertexData::from_vec(c.positions);
+    incflat_testkit::jitter(p.as_mut_slice(), 0.01);
+    (c.mesh, p)
+}
+
+fn problem(m: &ManifoldMesh, p: &VertexData<[f64; 3]>) -> LocalProblem {
+    let g = Geometry::new(m, p).unwrap();
+    let mut ps = local_problems(
+        m,
+        g.cotan_weights().unwrap(),
+        g.vertex_areas_barycentric(),
+        g.vertex_curvatures(),
+    )
+    .unwrap();
+    assert_eq!(ps.len(), 1);
+    ps.remove(0)
+}
+
+fn rhs_of(p: &LocalProblem, k: &[i32]) -> Vec<f64> {
+    (0..p.n())
+        .map(|i| f64::from(k[i]) * FRAC_PI_2 - p.curvature[i])
+        .collect()
+}
+
+fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
+    phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
+}
+
+/// Moves the cones of `k` (index 1 each) off the cube-like corners `corners`
+/// by one edge, relocates them with `solver`, and checks they come back.
+fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Relocation {
+    let mut k = vec![0i32; p.n()];
+    for &c in corners {
+        // The smallest neighbour that is interior and not next to another corner.
+        let b = p
+            .neighbors(c)
+            .iter()
+            .copied()
+            .find(|&b| p.interior[b] && p.neighbors(b).iter().all(|x| *x == c || !corners.contains(x)))
+            .unwrap();
+        k[b] = 1;
+    }
+    let mut rhs = rhs_of(p, &k);
+    let r = if closed {
+        let mut s = ClosedSolver::new(p, 0).unwrap();
+        relocate_component(p, &mut s, &mut rhs, &mut k, 100, 1).unwrap()
+    } else {
+        let mut cs = p.solver(SolverChoice::Incremental).unwrap();
+        let constrained = p.interior.clone();
+        let mut s = KktSolver {
+            solver: &mut cs,
+            constrained: &constrained,
+            component: 0,
+        };
+        relocate_component(p, &mut s, &mut rhs, &mut k, 100, 1).unwrap()
+    };
+    let mut got: Vec<usize> = (0..p.n()).filter(|&i| k[i] != 0).collect();
+    got.sort_unstable();
+    let mut want = corners.to_vec();
+    want.sort_unstable();
+    assert_eq!(got, want, "the cones return to the corners");
+    assert!(k.iter().all(|&x| x == 0 || x == 1));
+    assert!(r.energy_before > 1e-4, "displaced cones cost energy: {}", r.energy_before);
+    // At the corners the cone curvatures equal the input's: phi = 0.
+    assert!(r.energy_after < 1e-20, "energy after {}", r.energy_after);
+    assert!(r.moves >= corners.len());
+    assert!(r.prediction_error < 1e-8, "predicted changes off by {:e}", r.prediction_error);
+    let rr = rhs_of(p, &k);
+    assert!(rr.iter().zip(&rhs).all(|(a, b)| (a - b).abs() < 1e-12), "rhs follows the cones");
+    r
+}
+
+#[test]
+fn displaced_cube_cones_return_to_the_corners() {
+    let (m, pos) = mesh_of(&incflat_testkit::subdivided_cube(4));
+    let p = problem(&m, &pos);
+    let corners: Vec<usize> = (0..p.n()).filter(|&i| p.curvature[i] > 1.0).collect();
+    assert_eq!(corners.len(), 8);
+    corners_come_back(&p, &corners, true);
+}
+
+#[test]
+fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
+    // The subdivided cube without its bottom side (z = 0): a disk whose four
+    // top corners carry pi/2 each; the boundary is free (KKT path).
+    let cube = incflat_testkit::subdivided_cube(4);
+    let faces: Vec<[u32; 3]> = cube
+        .faces
+        .iter()
+        .copied()
+        .filter(|f| !f.iter().all(|&v| cube.positions[v as usize][2] == 0.0))
+        .collect();
+    let mut new_id = vec![u32::MAX; cube.n_vertices()];
+    let mut positions = Vec::new();
+    for f in &faces {
+        for &v in f {
+            if new_id[v as usize] == u32::MAX {
+                new_id[v as usize] = positions.len() as u32;
+                positions.push(cube.positions[v as usize]);
+            }
+        }
+    }
+    let faces: Vec<[u32; 3]> = faces.iter().map(|f| f.map(|v| new_id[v as usize])).collect();
+    let m = ManifoldMesh::new(positions.len(), &faces).unwrap();
+    let pos = VertexData::from_vec(positions);
+    let p = problem(&m, &pos);
+    assert!(!p.interior.iter().all(|&b| b));
+    let corners: Vec<usize> = (0..p.n()).filter(|&i| p.interior[i] && p.curvature[i] > 1.0).collect();
+    assert_eq!(corners.len(), 4);
+    corners_come_back(&p, &corners, false);
+}
+
+/// On a closed component the Cholesky path and the constrained KKT path make
+/// the same moves, and the tracked energy is that of a fresh solve.
+#[test]
+fn closed_fast_path_agrees_with_the_kkt_path() {
+    for file in ["double_torus.obj", "icosphere.obj", "torus.obj"] {
+        let (m, pos) = load_jittered(file);
+        let f = flatten(&m, &pos, &FlattenConfig::default()).unwrap();
+        let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+        let cfg = RoundConfig {
+            relocate: false,
+            ..Default::default()
+        };
+        let greedy = round_candidates(&m, &pos, &ids, &f.phi, &cfg).unwrap();
+        let p = problem(&m, &pos);
+        let mut k0 = vec![0i32; p.n()];
+        for &(v, k) in &greedy.cones {
+            k0[p.global.iter().position(|&g| g == v).unwrap()] = k;
+        }
+        let (mut ka, mut kb) = (k0.clone(), k0.clone());
+        let (mut ra, mut rb) = (rhs_of(&p, &k0), rhs_of(&p, &k0));
+        let mut fast = ClosedSolver::new(&p, 0).unwrap();
+        let a = relocate_component(&p, &mut fast, &mut ra, &mut ka, 100, 1).unwrap();
+        let mut cs = p.solver(SolverChoice::Incremental).unwrap();
+        let mut constrained = p.interior.clone();
+        constrained[0] = false;
+        let mut kkt = KktSolver {
+            solver: &mut cs,
+            constrained: &constrained,
+            component: 0,
+        };
+        let b = relocate_component(&p, &mut kkt, &mut rb, &mut kb, 100, 1).unwrap();
+        assert_eq!(ka, kb, "{file}: same cones");
+        assert_eq!((a.moves, a.sweeps), (b.moves, b.sweeps), "{file}");
+        assert!((a.energy_after - b.energy_after).abs() <= 1e-9 * a.energy_before, "{file}");
+        assert!(a.energy_after <= a.energy_before, "{file}");
+        for r in [&a, &b] {
+            assert!(r.prediction_error < 1e-8, "{file}: predicted changes off by {:e}", r.prediction_error);
+        }
+        // The tracked energy (sum of the predicted changes, resynchronized per
+        // sweep) is the energy of the final cones' metric.
+        let phi = cs.solve(&constrained, &rb).unwrap().phi;
+        let exact = energy(&p, &phi);
+        assert!((exact - a.energy_after).abs() <= 1e-9 * exact.max(1e-12), "{file}: {exact} vs {}", a.energy_after);
+        // The same indices, only moved; no two cones adjacent.
+        let mut kk: Vec<i32> = ka.iter().copied().filter(|&k| k != 0).collect();
+        let mut k0s: Vec<i32> = k0.iter().copied().filter(|&k| k != 0).collect();
+        kk.sort_unstable();
+        k0s.sort_unstable();
+        assert_eq!(kk, k0s, "{file}");
+        for i in (0..p.n()).filter(|&i| ka[i] != 0) {
+            assert!(p.neighbors(i).iter().all(|&j| ka[j] == 0), "{file}: cones at {i} and a neighbour");
+        }
+    }
+}
+
+/// Through `round_candidates`: relocation never raises the energy, keeps the
+/// index multiset, and its metric is the one `metric_for_cones` gives for the
+/// final cones.
+#[test]
+fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
+    let mut lowered = 0;
+    for file in ["double_torus.obj", "icosphere.obj", "annulus.obj", "two_spheres.obj", "torus.obj"] {
+        let (m, pos) = load_jittered(file);
+        let f = flatten(&m, &pos, &FlattenConfig::default()).unwrap();
+        let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+        let greedy = round_candidates(
+            &m,
+            &pos,
+            &ids,
+            &f.phi,
+            &RoundConfig {
+                relocate: false,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let moved = round_candidates(&m, &pos, &ids, &f.phi, &RoundConfig::default()).unwrap();
+        let mut ka: Vec<i32> = greedy.cones.iter().map(|c| c.1).collect();
+        let mut kb: Vec<i32> = moved.cones.iter().map(|c| c.1).collect();
+        ka.sort_unstable();
+        kb.sort_unstable();
+        assert_eq!(ka, kb, "{file}");
+        assert_eq!(greedy.order, moved.order, "{file}: the greedy steps are the same");
+        for (g, r) in greedy.components.iter().zip(&moved.components) {
+            assert!(g.relocation.is_none());
+            assert!(r.energy <= g.energy * (1.0 + 1e-12), "{file}: {} > {}", r.energy, g.energy);
+            if r.energy < 0.99 * g.energy {
+                lowered += 1;
+            }
+            if let Some(rel) = r.relocation {
+                assert!((rel.energy_before - g.energy).abs() <= 1e-9 * g.energy.max(1e-12), "{file}");
+                assert!((rel.energy_after - r.energy).abs() <= 1e-9 * r.energy.max(1e-12), "{file}");
+            }
+        }
+        let again = metric_for_cones(&m, &pos, &moved.cones, &RoundConfig::default()).unwrap();
+        for v in m.vertices() {
+            assert!((again.phi[v] - moved.phi[v]).abs() < 1e-8, "{file}: phi at {v}");
+        }
+    }
+    assert!(lowered >= 2, "relocation lowered the energy by 1% on {lowered} fixtures only");
+}
