@@ -109,7 +109,11 @@ fn export(mesh: &Path, cones: &Path, output: &Path) -> Result<(), StageError> {
     }
     let text = cone_round::import::cones_to_json(&list, &m.input_vertex, m.vertex_of_input.len(), m.faces.len());
     incflat_artifact::write_atomic(output, text.as_bytes())?;
-    note(&format!("cone-round export: {} cones -> {}", list.len(), output.display()));
+    note(&format!(
+        "cone-round export: {} cones -> {}",
+        list.len(),
+        output.display()
+    ));
     Ok(())
 }
 

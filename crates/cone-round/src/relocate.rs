@@ -33,20 +33,23 @@
 //! neighbours whose bound cannot reach the acceptance threshold need no solve.
 //!
 //! # The loop
-//! Sweep over the cones in increasing vertex id. For each, rank the admissible
-//! neighbours (interior, not a cone, not adjacent to a cone other than the one
-//! moving, so cones stay isolated) by the estimated change (`G_bb` taken as
-//! `G_aa` until known) and move to the first whose exact change lowers the
-//! energy by more than `1e-9 E`. Every sweep ends with a fresh solve for `mu`,
-//! so round-off cannot accumulate. Stop after a sweep without moves (then no
-//! single one-edge move lowers the energy: a local minimum) or after
-//! `max_sweeps` sweeps. Every accepted move lowers the energy, so the loop
-//! cannot cycle, and its order is fixed, so the result is deterministic.
+//! Sweep over the cones in increasing vertex id. For each, evaluate every
+//! admissible neighbour (interior, not a cone, not adjacent to a cone other
+//! than the one moving, so cones stay isolated) exactly and move to the best
+//! one if it lowers the energy by more than `1e-9 E`. Every sweep ends with a
+//! fresh solve for `mu`, so round-off cannot accumulate (the mismatch is
+//! recorded as [`Relocation::prediction_error`]). Stop after a sweep without
+//! moves (then no single one-edge move lowers the energy: a local minimum) or
+//! after `max_sweeps` sweeps. Every accepted move lowers the energy, so the
+//! loop cannot cycle, and its order is fixed, so the result is deterministic.
 //!
-//! Measured (elephant, kitten): the first improving neighbour needs fewer
-//! solves than the best one for the same final energy (within 3%); jumps of
-//! two or three rings per move need more solves (every vertex of the larger
-//! neighbourhood needs its `G_bb`) and did not end lower.
+//! The solves of one cone visit form one multi-column solve: the unknown
+//! `G_bb` of its neighbours and the column `g_b` of the previous cone's move,
+//! which is only needed from this visit on (on kitten, 53K vertices, four
+//! columns cost 1.8 single solves). Measured alternatives (elephant, kitten):
+//! taking the first improving neighbour instead of the best one needed about
+//! as many solves; jumps of two or three rings per move needed more (every
+//! vertex of the larger neighbourhood needs its `G_bb`) and did not end lower.
 //!
 //! # Solves
 //! On a closed component (every vertex constrained but one, whose row is
@@ -67,7 +70,7 @@ use std::f64::consts::FRAC_PI_2;
 use cone_flatten::problem::LocalProblem;
 use cone_flatten::solver::{ConstrainedSolver, SolveError};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Col, Side};
+use faer::{Mat, Side};
 
 use crate::round::RoundError;
 
@@ -78,8 +81,11 @@ pub struct Relocation {
     pub sweeps: usize,
     /// Accepted moves.
     pub moves: usize,
-    /// Linear solves (Green's function columns, diagonal entries, resynchronizations).
+    /// Solved right-hand sides (Green's function columns, diagonal entries,
+    /// resynchronizations), counting each column of a batch.
     pub solves: usize,
+    /// Multi-column solves during the sweeps (one per cone visit that needs any).
+    pub batches: usize,
     /// Largest mismatch, relative to the energy at the sweep's start, between
     /// the energy tracked by summing the predicted changes over a sweep and a
     /// fresh solve at its end (round-off: the changes are exact).
@@ -91,13 +97,24 @@ pub struct Relocation {
     pub energy_after: f64,
 }
 
+/// One solve of a batch.
+pub enum Job {
+    /// The minimizer `phi` for this right-hand side.
+    Phi(Vec<f64>),
+    /// The multipliers `mu` for the right-hand side `r`, whose minimizer is `phi`.
+    Mu {
+        /// The right-hand side.
+        r: Vec<f64>,
+        /// Its minimizer.
+        phi: Vec<f64>,
+    },
+}
+
 /// The solves relocation needs, for a fixed constraint set.
 pub trait RelocationSolver {
-    /// The minimizer `phi` for the right-hand side `r`, and its multipliers
-    /// `mu` if they come at no extra cost.
-    fn phi(&mut self, r: &[f64]) -> Result<(Vec<f64>, Option<Vec<f64>>), RoundError>;
-    /// The multipliers `mu` for `r`, whose minimizer is `phi`.
-    fn mu(&mut self, r: &[f64], phi: &[f64]) -> Result<Vec<f64>, RoundError>;
+    /// Runs the jobs (as one multi-column solve where possible) and returns,
+    /// in order, `phi` for a [`Job::Phi`] and `mu` for a [`Job::Mu`].
+    fn batch(&mut self, jobs: Vec<Job>) -> Result<Vec<Vec<f64>>, RoundError>;
 }
 
 /// Closed components: one sparse Cholesky factorization of `L + e_0 e_0^T`.
@@ -127,42 +144,52 @@ impl<'a> ClosedSolver<'a> {
         let llt = a.sp_cholesky(Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
         Ok(Self { p, llt, component })
     }
-
-    fn solve(&self, rhs: &[f64]) -> Result<Vec<f64>, RoundError> {
-        use faer::linalg::solvers::SolveCore;
-        let mut x = Col::<f64>::from_fn(rhs.len(), |i| rhs[i]);
-        self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mat_mut());
-        let x: Vec<f64> = (0..rhs.len()).map(|i| x[i]).collect();
-        if x.iter().all(|v| v.is_finite()) {
-            Ok(x)
-        } else {
-            Err(RoundError::Solve {
-                component: self.component,
-                source: SolveError::NonFiniteInput("relocation solve"),
-            })
-        }
-    }
 }
 
 impl RelocationSolver for ClosedSolver<'_> {
-    fn phi(&mut self, r: &[f64]) -> Result<(Vec<f64>, Option<Vec<f64>>), RoundError> {
-        // The row of vertex 0 is implied (sum (L phi)_i = 0): use -sum of the others.
-        let mut rhs = r.to_vec();
-        rhs[0] = -r[1..].iter().sum::<f64>();
-        let mut x = self.solve(&rhs)?;
+    fn batch(&mut self, jobs: Vec<Job>) -> Result<Vec<Vec<f64>>, RoundError> {
+        use faer::linalg::solvers::SolveCore;
+        let n = self.p.n();
         let a = &self.p.areas;
-        let mean = x.iter().zip(a).map(|(x, a)| x * a).sum::<f64>() / a.iter().sum::<f64>();
-        for v in &mut x {
-            *v -= mean;
+        let mut x = Mat::<f64>::zeros(n, jobs.len());
+        for (j, job) in jobs.iter().enumerate() {
+            match job {
+                // The row of vertex 0 is implied (sum (L phi)_i = 0): use -sum of the others.
+                Job::Phi(r) => {
+                    for i in 1..n {
+                        x[(i, j)] = r[i];
+                    }
+                    x[(0, j)] = -r[1..].iter().sum::<f64>();
+                }
+                // D phi sums to zero (phi is area-mean-free), so this is
+                // L mu = D phi with mu_0 = 0, the multiplier of the left-out row.
+                Job::Mu { phi, .. } => {
+                    for i in 0..n {
+                        x[(i, j)] = phi[i] * a[i];
+                    }
+                }
+            }
         }
-        Ok((x, None))
-    }
-
-    fn mu(&mut self, _r: &[f64], phi: &[f64]) -> Result<Vec<f64>, RoundError> {
-        // D phi sums to zero (phi is area-mean-free), so this is L mu = D phi
-        // with mu_0 = 0, the multiplier of the left-out row.
-        let dphi: Vec<f64> = phi.iter().zip(&self.p.areas).map(|(f, a)| f * a).collect();
-        self.solve(&dphi)
+        self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
+        let total: f64 = a.iter().sum();
+        let mut out = Vec::with_capacity(jobs.len());
+        for (j, job) in jobs.iter().enumerate() {
+            let mut v: Vec<f64> = (0..n).map(|i| x[(i, j)]).collect();
+            if !v.iter().all(|x| x.is_finite()) {
+                return Err(RoundError::Solve {
+                    component: self.component,
+                    source: SolveError::NonFiniteInput("relocation solve"),
+                });
+            }
+            if let Job::Phi(_) = job {
+                let mean = v.iter().zip(a).map(|(x, a)| x * a).sum::<f64>() / total;
+                for x in &mut v {
+                    *x -= mean;
+                }
+            }
+            out.push(v);
+        }
+        Ok(out)
     }
 }
 
@@ -177,18 +204,26 @@ pub struct KktSolver<'a> {
 }
 
 impl RelocationSolver for KktSolver<'_> {
-    fn phi(&mut self, r: &[f64]) -> Result<(Vec<f64>, Option<Vec<f64>>), RoundError> {
-        let s = self.solver.solve(self.constrained, r).map_err(|source| RoundError::Solve {
-            component: self.component,
-            source,
-        })?;
-        // The solver's multipliers satisfy D phi + L_C^T lambda = 0: mu = -lambda.
-        Ok((s.phi, Some(s.lambda.iter().map(|l| -l).collect())))
-    }
-
-    fn mu(&mut self, r: &[f64], _phi: &[f64]) -> Result<Vec<f64>, RoundError> {
-        let (_, mu) = self.phi(r)?;
-        mu.ok_or_else(|| RoundError::Internal("relocation: no multipliers".into()))
+    fn batch(&mut self, jobs: Vec<Job>) -> Result<Vec<Vec<f64>>, RoundError> {
+        let mut out = Vec::with_capacity(jobs.len());
+        for job in jobs {
+            let r = match &job {
+                Job::Phi(r) | Job::Mu { r, .. } => r,
+            };
+            let s = self
+                .solver
+                .solve(self.constrained, r)
+                .map_err(|source| RoundError::Solve {
+                    component: self.component,
+                    source,
+                })?;
+            out.push(match job {
+                Job::Phi(_) => s.phi,
+                // The solver's multipliers satisfy D phi + L_C^T lambda = 0: mu = -lambda.
+                Job::Mu { .. } => s.lambda.iter().map(|l| -l).collect(),
+            });
+        }
+        Ok(out)
     }
 }
 
@@ -210,64 +245,89 @@ fn unit_rhs(n: usize, b: usize) -> Vec<f64> {
 /// (256 MiB); beyond that a column is recomputed whenever it is needed.
 const COLUMN_BUDGET: usize = 1 << 25;
 
+/// Columns per multi-column solve when many are needed at once.
+const CHUNK: usize = 32;
+
+/// A move whose target's Green's function column is still to be solved for
+/// (it joins the next batch).
+struct Pending {
+    target: usize,
+    q: f64,
+    g_from: Vec<f64>,
+    phi_target: Vec<f64>,
+}
+
+/// `phi` and `mu` of the right-hand side `r` (two solves).
+fn state(
+    solver: &mut dyn RelocationSolver,
+    r: &[f64],
+    out: &mut Relocation,
+) -> Result<(Vec<f64>, Vec<f64>), RoundError> {
+    let phi = take1(solver.batch(vec![Job::Phi(r.to_vec())])?)?;
+    let mu = take1(solver.batch(vec![Job::Mu {
+        r: r.to_vec(),
+        phi: phi.clone(),
+    }])?)?;
+    out.solves += 2;
+    Ok((phi, mu))
+}
+
+fn take1(v: Vec<Vec<f64>>) -> Result<Vec<f64>, RoundError> {
+    v.into_iter()
+        .next()
+        .ok_or_else(|| RoundError::Internal("relocation: empty batch result".into()))
+}
+
 /// Relocates the cones `k_local` (local numbering, `0` = no cone) of one
 /// component in place. `rhs` is the right-hand side `k pi/2 - K` of the
-/// current cones and is updated with them. A cone may jump to any admissible
-/// vertex within `rings` edges. Returns what happened; the caller recomputes
-/// the metric for the final `rhs`.
+/// current cones and is updated with them. Returns what happened; the caller
+/// recomputes the metric for the final `rhs`.
 pub fn relocate_component(
     p: &LocalProblem,
     solver: &mut dyn RelocationSolver,
     rhs: &mut [f64],
     k_local: &mut [i32],
     max_sweeps: usize,
-    rings: usize,
 ) -> Result<Relocation, RoundError> {
     let n = p.n();
     let mut out = Relocation::default();
-    let (phi, mu0) = solver.phi(rhs)?;
-    let mut mu = match mu0 {
-        Some(mu) => mu,
-        None => {
-            out.solves += 1;
-            solver.mu(rhs, &phi)?
-        }
-    };
-    out.solves += 1;
-    let mut e = energy(p, &phi);
+    let (phi0, mut mu) = state(solver, rhs, &mut out)?;
+    let mut e = energy(p, &phi0);
     out.energy_before = e;
-    let n_cones = k_local.iter().filter(|&&k| k != 0).count();
-    let store = n_cones.saturating_mul(n) <= COLUMN_BUDGET;
-    // Green's function columns g_v = S^-1 e_v of the current cone positions
-    // (by vertex) and the diagonal G_vv of every vertex seen.
+    let cones0: Vec<usize> = (0..n).filter(|&i| k_local[i] != 0).collect();
+    let store = cones0.len().saturating_mul(n) <= COLUMN_BUDGET;
+    // Green's function columns g_v = G e_v of the current cone positions and
+    // the diagonal G_vv of every vertex seen.
     let mut columns: HashMap<usize, Vec<f64>> = HashMap::new();
     let mut diag: HashMap<usize, f64> = HashMap::new();
-    // The column of `v` (and its diagonal entry), computed or from the store.
-    let column = |v: usize, phi_v: Option<Vec<f64>>, out: &mut Relocation, columns: &mut HashMap<usize, Vec<f64>>, diag: &mut HashMap<usize, f64>, solver: &mut dyn RelocationSolver| -> Result<Vec<f64>, RoundError> {
-        if let Some(g) = columns.get(&v) {
-            return Ok(g.clone());
+    let mut batches = 0usize;
+    let columns_of = |vs: &[usize],
+                      solver: &mut dyn RelocationSolver,
+                      diag: &mut HashMap<usize, f64>,
+                      out: &mut Relocation|
+     -> Result<Vec<Vec<f64>>, RoundError> {
+        let mut gs = Vec::with_capacity(vs.len());
+        for chunk in vs.chunks(CHUNK) {
+            let phis = solver.batch(chunk.iter().map(|&v| Job::Phi(unit_rhs(n, v))).collect())?;
+            for (&v, phi) in chunk.iter().zip(&phis) {
+                diag.insert(v, energy(p, phi));
+            }
+            let jobs = chunk
+                .iter()
+                .zip(phis)
+                .map(|(&v, phi)| Job::Mu { r: unit_rhs(n, v), phi })
+                .collect();
+            gs.extend(solver.batch(jobs)?);
+            out.solves += 2 * chunk.len();
         }
-        let r = unit_rhs(n, v);
-        let (phi_v, mu_v) = match phi_v {
-            Some(phi_v) => (phi_v, None),
-            None => {
-                out.solves += 1;
-                solver.phi(&r)?
-            }
-        };
-        diag.insert(v, energy(p, &phi_v));
-        let g = match mu_v {
-            Some(g) => g,
-            None => {
-                out.solves += 1;
-                solver.mu(&r, &phi_v)?
-            }
-        };
-        Ok(g)
+        Ok(gs)
     };
-    let mut seen = vec![0usize; n];
-    let mut stamp = 0usize;
-    let mut ring: Vec<usize> = Vec::new();
+    if store {
+        for (v, g) in cones0.iter().zip(columns_of(&cones0, solver, &mut diag, &mut out)?) {
+            columns.insert(*v, g);
+        }
+    }
+    let mut pending: Option<Pending> = None;
     while out.sweeps < max_sweeps {
         out.sweeps += 1;
         let mut moved = 0usize;
@@ -279,84 +339,81 @@ pub fn relocate_component(
                 continue;
             }
             let q = f64::from(k) * FRAC_PI_2;
-            let bound = -MIN_GAIN * e;
-            // Admissible targets within `rings` edges (breadth first, by id).
-            stamp += 1;
-            ring.clear();
-            ring.push(a);
-            seen[a] = stamp;
-            let mut start = 0;
-            for _ in 0..rings {
-                let end = ring.len();
-                for idx in start..end {
-                    let v = ring[idx];
-                    for &w in p.neighbors(v) {
-                        if seen[w] != stamp {
-                            seen[w] = stamp;
-                            ring.push(w);
-                        }
-                    }
-                }
-                start = end;
-            }
-            let admissible = |b: usize| {
-                b != a
-                    && p.interior[b]
-                    && k_local[b] == 0
-                    && p.neighbors(b).iter().all(|&x| x == a || k_local[x] == 0)
-            };
-            // Lower bound first: Delta E >= 2 q (mu_b - mu_a).
-            let promising: Vec<usize> = ring
+            // Admissible targets: interior, not a cone, and not next to a cone
+            // other than this one (so cones stay isolated).
+            let targets: Vec<usize> = p
+                .neighbors(a)
                 .iter()
                 .copied()
-                .filter(|&b| admissible(b) && 2.0 * q * (mu[b] - mu[a]) < bound)
+                .filter(|&b| {
+                    p.interior[b] && k_local[b] == 0 && p.neighbors(b).iter().all(|&x| x == a || k_local[x] == 0)
+                })
                 .collect();
-            if promising.is_empty() {
-                continue;
+            // One batch: the pending move's column and the unknown diagonal
+            // entries of the targets.
+            let unknown: Vec<usize> = targets.iter().copied().filter(|b| !diag.contains_key(b)).collect();
+            let mut jobs: Vec<Job> = Vec::with_capacity(unknown.len() + 1);
+            if let Some(pm) = &pending {
+                jobs.push(Job::Mu {
+                    r: unit_rhs(n, pm.target),
+                    phi: pm.phi_target.clone(),
+                });
             }
-            let g_a = column(a, None, &mut out, &mut columns, &mut diag, solver)?;
-            let g_aa = diag.get(&a).copied().unwrap_or(g_a[a]);
-            if store {
-                columns.insert(a, g_a.clone());
-            }
-            // Delta E = 2 q (mu_b - mu_a) + q^2 (G_aa + G_bb - 2 G_ab), with
-            // G_bb estimated by G_aa until it is known.
-            let change = |b: usize, g_bb: f64| 2.0 * q * (mu[b] - mu[a]) + q * q * (g_aa + g_bb - 2.0 * g_a[b]);
-            let mut ranked: Vec<(f64, usize)> = promising
-                .iter()
-                .map(|&b| (change(b, diag.get(&b).copied().unwrap_or(g_aa)), b))
-                .collect();
-            ranked.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            let mut accepted: Option<(usize, f64, Option<Vec<f64>>)> = None;
-            for &(est, b) in &ranked {
-                if est >= bound && diag.contains_key(&b) {
-                    continue;
-                }
-                let (g_bb, phi_b) = match diag.get(&b) {
-                    Some(&d) => (d, None),
-                    None => {
-                        out.solves += 1;
-                        let (phi_b, _) = solver.phi(&unit_rhs(n, b))?;
-                        let d = energy(p, &phi_b);
-                        diag.insert(b, d);
-                        (d, Some(phi_b))
+            jobs.extend(unknown.iter().map(|&b| Job::Phi(unit_rhs(n, b))));
+            let mut fresh_phi: HashMap<usize, Vec<f64>> = HashMap::new();
+            if !jobs.is_empty() {
+                out.solves += jobs.len();
+                batches += 1;
+                let mut res = solver.batch(jobs)?.into_iter();
+                if let Some(pm) = pending.take() {
+                    let g_b = res
+                        .next()
+                        .ok_or_else(|| RoundError::Internal("relocation: short batch".into()))?;
+                    for i in 0..n {
+                        mu[i] += pm.q * (g_b[i] - pm.g_from[i]);
                     }
-                };
-                let de = change(b, g_bb);
-                if de < bound {
-                    accepted = Some((b, de, phi_b));
-                    break;
+                    if store {
+                        columns.insert(pm.target, g_b);
+                    }
+                }
+                for (&b, phi_b) in unknown.iter().zip(res) {
+                    diag.insert(b, energy(p, &phi_b));
+                    fresh_phi.insert(b, phi_b);
                 }
             }
-            let Some((b, de, phi_b)) = accepted else { continue };
-            let g_b = column(b, phi_b, &mut out, &mut columns, &mut diag, solver)?;
-            for i in 0..n {
-                mu[i] += q * (g_b[i] - g_a[i]);
+            let bound = -MIN_GAIN * e;
+            if targets.iter().all(|&b| 2.0 * q * (mu[b] - mu[a]) >= bound) {
+                continue; // the lower bound rules every move out
             }
+            let g_a = match columns.get(&a) {
+                Some(g) => g.clone(),
+                None => take1(columns_of(&[a], solver, &mut diag, &mut out)?)?,
+            };
+            let g_aa = diag.get(&a).copied().unwrap_or(g_a[a]);
+            // Delta E = 2 q (mu_b - mu_a) + q^2 (G_aa + G_bb - 2 G_ab), exact.
+            let mut best: Option<(usize, f64)> = None;
+            for &b in &targets {
+                let Some(&g_bb) = diag.get(&b) else { continue };
+                let de = 2.0 * q * (mu[b] - mu[a]) + q * q * (g_aa + g_bb - 2.0 * g_a[b]);
+                if de < best.map_or(bound, |x| x.1) {
+                    best = Some((b, de));
+                }
+            }
+            let Some((b, de)) = best else { continue };
+            let phi_b = match fresh_phi.remove(&b) {
+                Some(phi_b) => phi_b,
+                None => {
+                    out.solves += 1;
+                    take1(solver.batch(vec![Job::Phi(unit_rhs(n, b))])?)?
+                }
+            };
             columns.remove(&a);
-            if store {
-                columns.insert(b, g_b);
-            }
+            pending = Some(Pending {
+                target: b,
+                q,
+                g_from: g_a,
+                phi_target: phi_b,
+            });
             e += de;
             rhs[a] -= q;
             rhs[b] += q;
@@ -364,24 +421,31 @@ pub fn relocate_component(
             k_local[a] = 0;
             moved += 1;
         }
+        if let Some(pm) = pending.take() {
+            // The last move's column (for the stored columns of the next sweep).
+            out.solves += 1;
+            let g_b = take1(solver.batch(vec![Job::Mu {
+                r: unit_rhs(n, pm.target),
+                phi: pm.phi_target,
+            }])?)?;
+            if store {
+                columns.insert(pm.target, g_b);
+            }
+        }
         out.moves += moved;
         if moved == 0 {
             break;
         }
         // Resynchronize once per sweep, so round-off cannot accumulate.
-        let (phi, mu0) = solver.phi(rhs)?;
-        out.solves += 1;
-        mu = match mu0 {
-            Some(mu) => mu,
-            None => {
-                out.solves += 1;
-                solver.mu(rhs, &phi)?
-            }
-        };
+        let (phi, mu_fresh) = state(solver, rhs, &mut out)?;
+        mu = mu_fresh;
         let fresh_e = energy(p, &phi);
-        out.prediction_error = out.prediction_error.max((e - fresh_e).abs() / e_start.max(f64::MIN_POSITIVE));
+        out.prediction_error = out
+            .prediction_error
+            .max((e - fresh_e).abs() / e_start.max(f64::MIN_POSITIVE));
         e = fresh_e;
     }
+    out.batches = batches;
     out.energy_after = e;
     Ok(out)
 }

@@ -392,7 +392,7 @@ pub fn round_candidates(
             }
             let r = if closed {
                 let mut fast = ClosedSolver::new(p, comp)?;
-                relocate_component(p, &mut fast, &mut rhs, &mut k_local, cfg.relocate_sweeps, 1)?
+                relocate_component(p, &mut fast, &mut rhs, &mut k_local, cfg.relocate_sweeps)?
             } else {
                 // The search always uses the incremental solver (the naive one,
                 // a reference for the rounding, would refactor for every solve).
@@ -401,7 +401,10 @@ pub fn round_candidates(
                     (Some(s), SolverChoice::Incremental) => s,
                     _ => own.insert(
                         p.solver(SolverChoice::Incremental)
-                            .map_err(|source| RoundError::Solve { component: comp, source })?,
+                            .map_err(|source| RoundError::Solve {
+                                component: comp,
+                                source,
+                            })?,
                     ),
                 };
                 let mut kkt = KktSolver {
@@ -409,7 +412,7 @@ pub fn round_candidates(
                     constrained: &constrained,
                     component: comp,
                 };
-                relocate_component(p, &mut kkt, &mut rhs, &mut k_local, cfg.relocate_sweeps, 1)?
+                relocate_component(p, &mut kkt, &mut rhs, &mut k_local, cfg.relocate_sweeps)?
             };
             // The final metric from the accuracy-checked constrained solver.
             lphi = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?.0;

@@ -67,7 +67,7 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
     let mut rhs = rhs_of(p, &k);
     let r = if closed {
         let mut s = ClosedSolver::new(p, 0).unwrap();
-        relocate_component(p, &mut s, &mut rhs, &mut k, 100, 1).unwrap()
+        relocate_component(p, &mut s, &mut rhs, &mut k, 100).unwrap()
     } else {
         let mut cs = p.solver(SolverChoice::Incremental).unwrap();
         let constrained = p.interior.clone();
@@ -76,7 +76,7 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
             constrained: &constrained,
             component: 0,
         };
-        relocate_component(p, &mut s, &mut rhs, &mut k, 100, 1).unwrap()
+        relocate_component(p, &mut s, &mut rhs, &mut k, 100).unwrap()
     };
     let mut got: Vec<usize> = (0..p.n()).filter(|&i| k[i] != 0).collect();
     got.sort_unstable();
@@ -84,13 +84,24 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
     want.sort_unstable();
     assert_eq!(got, want, "the cones return to the corners");
     assert!(k.iter().all(|&x| x == 0 || x == 1));
-    assert!(r.energy_before > 1e-4, "displaced cones cost energy: {}", r.energy_before);
+    assert!(
+        r.energy_before > 1e-4,
+        "displaced cones cost energy: {}",
+        r.energy_before
+    );
     // At the corners the cone curvatures equal the input's: phi = 0.
     assert!(r.energy_after < 1e-20, "energy after {}", r.energy_after);
     assert!(r.moves >= corners.len());
-    assert!(r.prediction_error < 1e-8, "predicted changes off by {:e}", r.prediction_error);
+    assert!(
+        r.prediction_error < 1e-8,
+        "predicted changes off by {:e}",
+        r.prediction_error
+    );
     let rr = rhs_of(p, &k);
-    assert!(rr.iter().zip(&rhs).all(|(a, b)| (a - b).abs() < 1e-12), "rhs follows the cones");
+    assert!(
+        rr.iter().zip(&rhs).all(|(a, b)| (a - b).abs() < 1e-12),
+        "rhs follows the cones"
+    );
     r
 }
 
@@ -155,7 +166,7 @@ fn closed_fast_path_agrees_with_the_kkt_path() {
         let (mut ka, mut kb) = (k0.clone(), k0.clone());
         let (mut ra, mut rb) = (rhs_of(&p, &k0), rhs_of(&p, &k0));
         let mut fast = ClosedSolver::new(&p, 0).unwrap();
-        let a = relocate_component(&p, &mut fast, &mut ra, &mut ka, 100, 1).unwrap();
+        let a = relocate_component(&p, &mut fast, &mut ra, &mut ka, 100).unwrap();
         let mut cs = p.solver(SolverChoice::Incremental).unwrap();
         let mut constrained = p.interior.clone();
         constrained[0] = false;
@@ -164,19 +175,30 @@ fn closed_fast_path_agrees_with_the_kkt_path() {
             constrained: &constrained,
             component: 0,
         };
-        let b = relocate_component(&p, &mut kkt, &mut rb, &mut kb, 100, 1).unwrap();
+        let b = relocate_component(&p, &mut kkt, &mut rb, &mut kb, 100).unwrap();
         assert_eq!(ka, kb, "{file}: same cones");
         assert_eq!((a.moves, a.sweeps), (b.moves, b.sweeps), "{file}");
-        assert!((a.energy_after - b.energy_after).abs() <= 1e-9 * a.energy_before, "{file}");
+        assert!(
+            (a.energy_after - b.energy_after).abs() <= 1e-9 * a.energy_before,
+            "{file}"
+        );
         assert!(a.energy_after <= a.energy_before, "{file}");
         for r in [&a, &b] {
-            assert!(r.prediction_error < 1e-8, "{file}: predicted changes off by {:e}", r.prediction_error);
+            assert!(
+                r.prediction_error < 1e-8,
+                "{file}: predicted changes off by {:e}",
+                r.prediction_error
+            );
         }
         // The tracked energy (sum of the predicted changes, resynchronized per
         // sweep) is the energy of the final cones' metric.
         let phi = cs.solve(&constrained, &rb).unwrap().phi;
         let exact = energy(&p, &phi);
-        assert!((exact - a.energy_after).abs() <= 1e-9 * exact.max(1e-12), "{file}: {exact} vs {}", a.energy_after);
+        assert!(
+            (exact - a.energy_after).abs() <= 1e-9 * exact.max(1e-12),
+            "{file}: {exact} vs {}",
+            a.energy_after
+        );
         // The same indices, only moved; no two cones adjacent.
         let mut kk: Vec<i32> = ka.iter().copied().filter(|&k| k != 0).collect();
         let mut k0s: Vec<i32> = k0.iter().copied().filter(|&k| k != 0).collect();
@@ -184,7 +206,10 @@ fn closed_fast_path_agrees_with_the_kkt_path() {
         k0s.sort_unstable();
         assert_eq!(kk, k0s, "{file}");
         for i in (0..p.n()).filter(|&i| ka[i] != 0) {
-            assert!(p.neighbors(i).iter().all(|&j| ka[j] == 0), "{file}: cones at {i} and a neighbour");
+            assert!(
+                p.neighbors(i).iter().all(|&j| ka[j] == 0),
+                "{file}: cones at {i} and a neighbour"
+            );
         }
     }
 }
@@ -195,7 +220,13 @@ fn closed_fast_path_agrees_with_the_kkt_path() {
 #[test]
 fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
     let mut lowered = 0;
-    for file in ["double_torus.obj", "icosphere.obj", "annulus.obj", "two_spheres.obj", "torus.obj"] {
+    for file in [
+        "double_torus.obj",
+        "icosphere.obj",
+        "annulus.obj",
+        "two_spheres.obj",
+        "torus.obj",
+    ] {
         let (m, pos) = load_jittered(file);
         let f = flatten(&m, &pos, &FlattenConfig::default()).unwrap();
         let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
@@ -219,13 +250,24 @@ fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
         assert_eq!(greedy.order, moved.order, "{file}: the greedy steps are the same");
         for (g, r) in greedy.components.iter().zip(&moved.components) {
             assert!(g.relocation.is_none());
-            assert!(r.energy <= g.energy * (1.0 + 1e-12), "{file}: {} > {}", r.energy, g.energy);
+            assert!(
+                r.energy <= g.energy * (1.0 + 1e-12),
+                "{file}: {} > {}",
+                r.energy,
+                g.energy
+            );
             if r.energy < 0.99 * g.energy {
                 lowered += 1;
             }
             if let Some(rel) = r.relocation {
-                assert!((rel.energy_before - g.energy).abs() <= 1e-9 * g.energy.max(1e-12), "{file}");
-                assert!((rel.energy_after - r.energy).abs() <= 1e-9 * r.energy.max(1e-12), "{file}");
+                assert!(
+                    (rel.energy_before - g.energy).abs() <= 1e-9 * g.energy.max(1e-12),
+                    "{file}"
+                );
+                assert!(
+                    (rel.energy_after - r.energy).abs() <= 1e-9 * r.energy.max(1e-12),
+                    "{file}"
+                );
             }
         }
         let again = metric_for_cones(&m, &pos, &moved.cones, &RoundConfig::default()).unwrap();
@@ -233,5 +275,8 @@ fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
             assert!((again.phi[v] - moved.phi[v]).abs() < 1e-8, "{file}: phi at {v}");
         }
     }
-    assert!(lowered >= 2, "relocation lowered the energy by 1% on {lowered} fixtures only");
+    assert!(
+        lowered >= 2,
+        "relocation lowered the energy by 1% on {lowered} fixtures only"
+    );
 }
