@@ -4,7 +4,7 @@
 #   make run                      # the default mesh through every stage -> out/<name>/
 #   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
 #   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
-#   make run ARAP_CONFIG=config/arap-global-exact-cones.toml   # every cone fan at its angle (slower)
+#   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make lint                     # rustfmt check and clippy -D warnings

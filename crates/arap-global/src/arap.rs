@@ -139,11 +139,11 @@ impl Default for ArapConfig {
             tolerance: 1e-5,
             max_iterations: 300,
             flip_repair_rounds: 4,
-            flip_penalty: 100.0,
+            flip_penalty: 300.0,
             conformal_iterations: 0,
-            cone_weight: 1.0,
-            cone_rings: 1,
-            step_guard: false,
+            cone_weight: 10.0,
+            cone_rings: 2,
+            step_guard: true,
         }
     }
 }

@@ -42,7 +42,7 @@ struct Args {
     /// "conformal-scale", method = "fold-aware" | "local-global", tolerance,
     /// max_iterations, flip_repair_rounds, flip_penalty, conformal_iterations,
     /// cone_weight, cone_rings, step_guard; see config/arap-global.toml and
-    /// config/arap-global-exact-cones.toml).
+    /// config/arap-global-unguarded.toml).
     #[arg(long)]
     config: Option<PathBuf>,
     /// The PARM artifact to write.

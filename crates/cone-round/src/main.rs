@@ -17,7 +17,10 @@ use incflat_stage::{note, StageError};
 /// Both subcommands write the CONE artifact: cones (vertex, k) with cone angle
 /// 2 pi - k pi/2, the rounded holonomy of every GEOM generator loop, the final
 /// log scale factor phi, and (for `round`) the rounding order with the energy
-/// after each step.
+/// after each step. `round` then relocates the cones (not in the paper): a cone
+/// moves to a neighbouring vertex while that lowers the rounding energy
+/// sum A phi^2 (config `relocate = false` turns this off). `export` writes a
+/// CONE artifact's cones as a JSON cone file that `import` reads back.
 ///
 /// Exit codes: 0 success; 1 I/O error; 2 invalid input (bad or mismatched
 /// artifacts, malformed cone files: the message names the line, a vertex out of
@@ -40,7 +43,8 @@ struct Common {
     /// The CONE artifact to write.
     #[arg(short, long)]
     output: PathBuf,
-    /// A TOML config (field: solver = "incremental" | "naive").
+    /// A TOML config (fields: solver = "incremental" | "naive", max_index,
+    /// relocate, relocate_sweeps; see config/cone-round.toml).
     #[arg(long)]
     config: Option<PathBuf>,
 }

@@ -16,6 +16,12 @@
 //! the indices sum to `4 chi`. On a component with boundary the boundary
 //! vertices stay free and absorb the rest.
 //!
+//! # Relocation
+//! With `RoundConfig::relocate` (the default) the rounded cones then move to
+//! neighbouring vertices while that lowers `sum A phi^2` ([`crate::relocate`];
+//! not in the paper). The `order` steps are those of the greedy rounding; the
+//! final `cones`, `phi` and component energies are after relocation.
+//!
 //! # Loops
 //! With the cones fixed, the holonomy angle (eq. 2, [`discrete_geometry::chain_holonomy`])
 //! of every GEOM generator loop is evaluated in the metric with edge lengths
@@ -390,8 +396,10 @@ pub fn round_candidates(
             for i in (0..n).filter(|&i| p.interior[i]) {
                 rhs[i] = f64::from(k_local[i]) * FRAC_PI_2 - p.curvature[i];
             }
-            let r = if closed {
-                let mut fast = ClosedSolver::new(p, comp)?;
+            // A closed component's pinned Laplacian is positive definite; should
+            // its Cholesky factorization fail anyway, the KKT path still works.
+            let fast = if closed { ClosedSolver::new(p, comp).ok() } else { None };
+            let r = if let Some(mut fast) = fast {
                 relocate_component(p, &mut fast, &mut rhs, &mut k_local, cfg.relocate_sweeps)?
             } else {
                 // The search always uses the incremental solver (the naive one,

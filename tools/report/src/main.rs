@@ -259,18 +259,30 @@ fn history_panels(cand: Option<&Candidates>, k: &Cones, p: &Param) -> Vec<plots:
         });
     }
     if !k.rounding.is_empty() {
+        let mut series = vec![(
+            "energy".into(),
+            RGBColor(120, 60, 160),
+            k.rounding
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (i as f64, s.energy))
+                .collect::<Vec<_>>(),
+        )];
+        // Cone relocation (after the greedy steps) lowers the energy further.
+        let last = k.rounding[k.rounding.len() - 1].energy;
+        let fin: f64 = k.components.iter().map(|c| c.energy).sum();
+        if k.components.len() == 1 && fin < last * (1.0 - 1e-9) {
+            let n = k.rounding.len() as f64;
+            series.push((
+                "after cone relocation".into(),
+                RGBColor(200, 90, 20),
+                vec![(n - 1.0, last), (n, fin)],
+            ));
+        }
         panels.push(plots::Panel {
             title: "rounding: energy sum A phi^2 after each rounded cone".into(),
             y_label: "log10 energy".into(),
-            series: vec![(
-                "energy".into(),
-                RGBColor(120, 60, 160),
-                k.rounding
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| (i as f64, s.energy))
-                    .collect(),
-            )],
+            series,
             log_y: true,
         });
     }
