@@ -8,7 +8,9 @@ relocation): (e) the final parametrization of every clean shared mesh
 (distortion, flips, and the independent evaluator's seamless / cone verdict),
 (f) ARAP initialization (cross-field vs LSCM start: iterations to 1% of the
 final energy), (g) the MI-ARAP comparison (external cone sets vs our cones on
-the same mesh) and (h) whole-pipeline and arap-global time targets.
+the same mesh), (h) whole-pipeline and arap-global time targets, (i) folded
+cones: the default config/arap-global.toml against the opt-in
+config/arap-global-unguarded.toml on every (e) mesh, and (j) mollification.
 
 Python 3.11 standard library only (the evaluator, run as a separate process,
 needs numpy and scipy). Runs every measurement sequentially (the machine is
@@ -19,9 +21,10 @@ shared: never two benchmarks at once) and writes BENCHMARKS.md.
     python3 tools/bench/bench.py --sections e,f,g,h --only fandisk,kitten --out /tmp/B.md
                                                  # the pipeline sections only
 
---only restricts (a)-(f) and (h) to the named meshes ((f) then runs on every
-selected mesh); (g) always runs its three small external cone sets. Large
-igea_268k is left out of (e) unless --with-igea is given.
+--only restricts (a)-(f) and (h)-(j) to the named meshes ((f) then runs on every
+selected mesh; (i) runs on (e)'s meshes, the selected clean ones, even when (e)
+itself is not among --sections); (g) always runs its three small external cone
+sets. Large igea_268k is left out of (e) and (i) unless --with-igea is given.
 
 Every stage runs under GNU time (`/usr/bin/time -f "%e %M"`) for peak memory; if
 it is missing the script installs it (`apt-get install -y time`, root only) or
@@ -85,11 +88,12 @@ ROUND_TARGETS = {"fandisk": 0.5, "elephant": 3.0, "bunny_closed": 3.0}
 # These binaries are snapshotted too, but a missing one only fails the stages
 # that need it (recorded in the tables), it does not stop the run.
 PIPE_BINS = ["cross-field", "arap-global"]
-# The Makefile's configs (snapshotted at start, like the binaries).
+# The Makefile's configs, and (i)'s opt-in arap-global config (snapshotted at
+# start, like the binaries).
 PIPE_CONFIGS = {"cone-flatten": "config/cone-flatten.toml", "cone-round": "config/cone-round.toml",
                 "arap-global": "config/arap-global.toml",
-                "arap-global-exact-cones": "config/arap-global-exact-cones.toml"}
-# (i) controls: meshes without folded cones in (e), run with the preset too.
+                "arap-global-unguarded": "config/arap-global-unguarded.toml"}
+# (i) controls: listed in (i)'s table even without folded cones under either config.
 FOLD_CONTROLS = ["fandisk", "fertility", "lion", "decimated_knight", "3holes", "hand_smpl_closed"]
 # (j) dirty meshes that parametrize only thanks to mollification.
 DEGENERATE_EXTRA = ["capsule_degenerate"]
@@ -392,7 +396,7 @@ class Bench:
         self.ext: dict = {}     # (g), by (label, "imported" | "ours")
         self.timed: dict = {}   # (h) whole-pipeline runs, by mesh
         self.arap_alone: dict = {}  # (h) arap-global alone
-        self.folds: dict = {}   # (i) the exact-cones preset, by mesh
+        self.folds: dict = {}   # (i) config/arap-global-unguarded.toml, by mesh
         self.degenerate: dict = {}  # (j) mollification, by mesh
         self.sections = set(x.strip() for x in args.sections.split(",") if x.strip())
 
@@ -564,7 +568,7 @@ class Bench:
     def parse_relocation(stderr: str) -> dict | None:
         """cone-round's relocation lines (one per component), summed over the
         components: moves, sweeps, solves, energy before / after."""
-        pat = (r"component (\d+): relocation: (\d+) moves? in (\d+) sweeps? \((\d+) solves?\), "
+        pat = (r"component (\d+): relocation: (\d+) moves? in (\d+) sweeps? \((\d+) solves?[^)]*\), "
                r"energy ([-+0-9.eE]+) -> ([-+0-9.eE]+)")
         comps = [m.groups() for m in re.finditer(pat, stderr)]
         if not comps:
@@ -966,12 +970,13 @@ class Bench:
                                     f"{n} (arap-global alone, tolerance {g(ARAP_ALONE['tolerance'])})")
         return self.arap_alone
 
-    def exact_cones(self, name: str) -> dict:
-        """(i): arap-global with config/arap-global-exact-cones.toml on (e)'s
-        artifacts, `runs` times (side by side with (e)'s default runs)."""
+    def unguarded(self, name: str) -> dict:
+        """(i): arap-global with config/arap-global-unguarded.toml on (e)'s
+        artifacts, `runs` times (side by side with (e)'s default runs), export
+        and evaluator."""
         pipe = self.pipe(name, self.mesh_file(name))
-        res = self.arap(pipe, self.pipe_cfg["arap-global-exact-cones"], "param-exact-cones.art", self.args.runs,
-                        f"{name} (exact-cones preset)")
+        res = self.arap(pipe, self.pipe_cfg["arap-global-unguarded"], "param-unguarded.art", self.args.runs,
+                        f"{name} (unguarded config)")
         if res["ok"]:
             res["eval"] = self.export_eval(pipe["dir"], res["param"], self.mesh_file(name))
         self.folds[name] = res
@@ -1023,7 +1028,9 @@ class Bench:
         # (e) every clean shared mesh; (f) three meshes, or the --only selection; (h) two.
         clean = [n for n, m in self.index.items() if m.get("folder") not in PARAM_SKIP_FOLDERS
                  and (n != PARAM_BIG or self.args.with_igea)]
-        self.param_meshes = by_f(sel(clean, "e"))
+        # (e)'s meshes whether or not (e) runs: (i) runs on them too.
+        pipe_meshes = by_f([n for n in clean if only is None or n in only])
+        self.param_meshes = list(pipe_meshes) if "e" in sec else []
         if "f" not in sec:
             self.init_meshes = []
         elif only is None:
@@ -1062,14 +1069,12 @@ class Bench:
             self.timed_pipeline(n)
         if self.arap_alone_on:
             self.arap_alone_run()
-        # (i): every (e) mesh with folded cones, plus the controls.
-        if "i" in sec:
-            folded = [n for n in self.param_meshes
-                      if ((self.param.get(n) or {}).get("seams") or {}).get("folded_cones")]
-            controls = [n for n in FOLD_CONTROLS if n in self.param_meshes and n not in folded]
-            self.fold_meshes = by_f(folded) + controls
-            for n in self.fold_meshes:
-                self.exact_cones(n)
+        # (i): every (e) mesh, with the default config (= (e)'s runs, run here
+        # only when (e) is not among --sections) and with the unguarded one.
+        self.fold_meshes = list(pipe_meshes) if "i" in sec else []
+        for n in self.fold_meshes:
+            self.final_param(n)
+            self.unguarded(n)
         # (j): every (e) mesh (their geometry.art exists already) and the extras.
         if "j" in sec:
             extra = [n for n in DEGENERATE_EXTRA if n in self.index and (only is None or n in only)]
@@ -1126,7 +1131,8 @@ class Bench:
             f"- cone-flatten config: {'`' + self.args.config + '`' if self.args.config else 'built-in defaults (no `--config`)'}"
             " in (a)–(d); cone-round in (d): `config/cone-round.toml` (snapshot) with `relocate = false` "
             "(greedy; the naive run also with `solver = \"naive\"`) and as is (default, cone relocation on)",
-            "- Pipeline sections (e)–(h): the Makefile's command lines and configs, snapshotted at start ("
+            "- Pipeline sections (e)–(j): the Makefile's command lines and configs, and (i)'s opt-in "
+            "`config/arap-global-unguarded.toml`, snapshotted at start ("
             + ", ".join(f"`{k}` `{v}`" for k, v in self.pipe_cfg_digest.items()) + "); evaluator "
             f"`{self.args.evaluator}` (`--json --input IN --seam-tol {g(SEAM_TOL)}`)"
             + (f"; missing binaries: {', '.join(self.missing_bins)}" if self.missing_bins else ""),
@@ -1148,7 +1154,9 @@ class Bench:
           "relocates cones), from import to `param.obj`: (e) the final "
           "parametrization of every clean shared mesh, checked by the independent evaluator "
           "(`evalparam.py`), (f) the cross-field vs LSCM start of arap-global, (g) external (MI) cone sets "
-          "against our cones on the same mesh, (h) whole-pipeline and arap-global time targets.")
+          "against our cones on the same mesh, (h) whole-pipeline and arap-global time targets, (i) folded "
+          "cones with the default arap-global config against the opt-in `config/arap-global-unguarded.toml`, "
+          "(j) intrinsic mollification of degenerate geometry.")
         a("")
         a("## Machine")
         a("")
@@ -1334,14 +1342,12 @@ class Bench:
 
     # --- report: the complete pipeline ----------------------------------------
     def arap_cfg_text(self) -> str:
-        try:
-            import tomllib
-            c = tomllib.loads(read_text(self.pipe_cfg["arap-global"]))
-        except (ImportError, ValueError):
+        c = self.cfg_fields("arap-global")  # the snapshot: the values this run used
+        if not c:
             return "`config/arap-global.toml`"
         return "`config/arap-global.toml`: " + ", ".join(
-            f'`{k} = "{v}"`' if isinstance(v, str) else f"`{k} = {g(v) if isinstance(v, (int, float)) else v}`"
-            for k, v in c.items())
+            f'`{k} = "{v}"`' if isinstance(v, str) else f"`{k} = {str(v).lower()}`" if isinstance(v, bool)
+            else f"`{k} = {g(v) if isinstance(v, (int, float)) else v}`" for k, v in c.items())
 
     def fail_row(self, head: list, ncols: int, err, meets_col: int | None = None) -> str:
         cells = list(head) + [f"FAILED: {cell(str(err))}"]
@@ -1639,50 +1645,129 @@ class Bench:
             elif r["wall"] > ARAP_ALONE["target"]:
                 miss.append(f"(h) arap-global alone on {ARAP_ALONE['mesh']}: {fmt_t(r['wall'])} s > "
                             f"target {ARAP_ALONE['target']:g} s")
+        for n, d, _ in self.fold_pairs():
+            if not d.get("ok"):
+                if n not in self.param_meshes:  # else listed under (e)
+                    miss.append(f"(i) {n}: default pipeline failed ({d.get('error')})")
+                continue
+            k = (d.get("seams") or {}).get("folded_cones")
+            if k:
+                miss.append(f"(i) {n}: {k} folded cone{'s' if k != 1 else ''} with the default config")
         return miss
 
+    def cfg_fields(self, stage: str) -> dict:
+        """The snapshot of PIPE_CONFIGS[stage] as a dict ({} if unreadable)."""
+        try:
+            import tomllib
+            return tomllib.loads(read_text(self.pipe_cfg[stage]))
+        except (ImportError, ValueError, KeyError):
+            return {}
+
+    @staticmethod
+    def fold_cfg_text(c: dict) -> str:
+        """What an arap-global config does about cone fans, from its fields."""
+        if not c:
+            return "(config not readable)"
+        words = {1: "one ring", 2: "two rings", 3: "three rings"}
+        w, rings = c.get("cone_weight", 1.0), c.get("cone_rings", 1)
+        parts = [f"the start's global step weights the faces within {words.get(rings, f'{rings} rings')} of every "
+                 f"cone by {g(w)}" if w != 1 else "no cone-fan weights in the start's global step",
+                 "every fold-aware step is cut short of degenerating a positive triangle" if c.get("step_guard")
+                 else "no step guard (a fold-aware step may degenerate a positive triangle)",
+                 f"flip penalty {g(c['flip_penalty'])}" if "flip_penalty" in c else "default flip penalty"]
+        keys = [k for k in ("cone_weight", "cone_rings", "step_guard", "flip_penalty") if k in c]
+        vals = ", ".join(f"`{k} = {str(c[k]).lower() if isinstance(c[k], bool) else g(c[k])}`" for k in keys)
+        return "; ".join(parts) + (f" ({vals})" if vals else "")
+
+    def fold_pairs(self):
+        """(i): (mesh, default run, unguarded run) for every (i) mesh."""
+        return [(n, self.param.get(n) or {}, self.folds.get(n) or {}) for n in getattr(self, "fold_meshes", [])]
+
     def report_folds(self) -> list[str]:
-        L = ["## (i) Folded cones: default vs `config/arap-global-exact-cones.toml`", ""]
-        L.append("A folded cone: its fan closed to the cone angle minus 2 pi, with a branch point (a regular vertex "
-                 "wrapped twice) next to it; seams exact, no flipped triangle, but the cone angle is off by 2 pi. "
-                 "The preset weights the faces within two rings of every cone by 10 in the start's global step and "
-                 "cuts every fold-aware step short of degenerating a positive triangle (`step_guard`, "
-                 "`flip_penalty = 1000`). Every (e) mesh with folded cones, then controls without. arap-global on "
-                 f"the same artifacts as (e), {self.args.runs} runs each, side by side with (e)'s default runs; "
-                 "wall = median; folded cones, branch points, flips and mean d_T from the PARM summary; "
-                 "\"seamless\" from the evaluator.")
+        L = ["## (i) Folded cones: default vs `config/arap-global-unguarded.toml`", ""]
+        dc, uc = self.cfg_fields("arap-global"), self.cfg_fields("arap-global-unguarded")
+        L.append("A folded cone: its fan closed to the cone angle minus 2 pi (an index -1 cone at pi/2 instead "
+                 "of 5 pi/2), with a branch point (a regular vertex wrapped twice) next to it; seams exact, no "
+                 "flipped triangle, but the cone angle is off by 2 pi. **Default** (`config/arap-global.toml`, "
+                 f"the pipeline's config, as in (e)): {self.fold_cfg_text(dc)}. **Unguarded** "
+                 "(`config/arap-global-unguarded.toml`, opt-in, the default before the fan weights and the step "
+                 f"guard): {self.fold_cfg_text(uc)}; slightly lower distortion on some meshes, but some cone fans "
+                 f"fold. Both on every (e) mesh, the same artifacts, {self.args.runs} run"
+                 f"{'s' if self.args.runs != 1 else ''} each (the default's are "
+                 "(e)'s); wall = median of the arap-global runs; folded cones, branch points, flips and mean d_T "
+                 "from the PARM summary; \"seamless\" = the evaluator's verdict on the unguarded run's export "
+                 "(the default's is in (e)). Rows: every mesh with folded cones under either config (or a failed "
+                 "run), then controls without. Δ mean = unguarded mean d_T / default mean d_T − 1 (negative: the "
+                 "unguarded run has less distortion); time ratio = unguarded wall / default wall. "
+                 "**Target: no folded cone with the default config.**")
         L.append("")
-        hdr = ["mesh", "F", "default: folded", "branch pts", "mean d_T", "wall s", "preset: folded", "branch pts",
-               "flipped", "mean d_T", "Δ mean", "wall s", "time ratio", "seamless", "notes"]
+        hdr = ["mesh", "F", "default: folded", "branch pts", "flipped", "mean d_T", "wall s", "unguarded: folded",
+               "branch pts", "flipped", "mean d_T", "wall s", "Δ mean (unguarded vs default)",
+               "time ratio (unguarded / default)", "seamless (unguarded)", "notes"]
         L.append("| " + " | ".join(hdr) + " |")
-        L.append("|---|---:|" + "---:|" * 11 + "---|---|")
-        tot = {"d": 0, "p": 0}
-        for n in getattr(self, "fold_meshes", []):
-            d, x = self.param.get(n) or {}, self.folds.get(n) or {}
+        L.append("|---|---:|" + "---:|" * 12 + "---|---|")
+        pairs = self.fold_pairs()
+        fc = lambda r: ((r.get("seams") or {}).get("folded_cones") or 0) if r.get("ok") else 0  # noqa: E731
+        listed = [n for n, d, x in pairs if not (d.get("ok") and x.get("ok")) or fc(d) or fc(x)]
+        names = {n for n, _, _ in pairs}
+        listed += [n for n in FOLD_CONTROLS if n in names and n not in listed]
+        bold = lambda v: f"**{v}**" if v else v  # noqa: E731
+        byname = {n: (d, x) for n, d, x in pairs}
+        for n in listed:
+            d, x = byname[n]
             if not (d.get("ok") and x.get("ok")):
-                L.append(f"| {n} | – | FAILED: {cell(str(d.get('error') or x.get('error')))} |" + " |" * 12)
+                who = "default" if not d.get("ok") else "unguarded"
+                err = d.get("error") if not d.get("ok") else x.get("error")
+                L.append(self.fail_row([n, self.meta(n).get("F") or "–"], len(hdr), f"{who}: {err}"))
                 continue
             dd, xd = d.get("distortion") or {}, x.get("distortion") or {}
             ds, xs = d.get("seams") or {}, x.get("seams") or {}
-            tot["d"] += ds.get("folded_cones") or 0
-            tot["p"] += xs.get("folded_cones") or 0
             ev = x.get("eval") or {}
             notes = [] if ev.get("ok") else [f"evaluator: {ev.get('error')}"]
-            if x.get("note"):
-                notes.append(x["note"])
-            dm = (xd["mean"] / dd["mean"] - 1) * 100 if dd.get("mean") and xd.get("mean") else None
-            row = [n, x.get("faces") or d.get("faces") or "–", ds.get("folded_cones", "–"),
-                   ds.get("branch_points", "–"), fmt(dd.get("mean"), 4), fmt(d.get("wall"), 2),
-                   f"**{xs.get('folded_cones', '–')}**", xs.get("branch_points", "–"), xd.get("flipped", "–"),
-                   fmt(xd.get("mean"), 4), "–" if dm is None else f"{dm:+.1f}%", fmt(x.get("wall"), 2),
+            for who, r in (("default", d), ("unguarded", x)):
+                if r.get("note"):
+                    notes.append(f"{who}: {r['note']}")
+            dm = (xd["mean"] / dd["mean"] - 1) * 100 if dd.get("mean") and xd.get("mean") is not None else None
+            row = [n, x.get("faces") or d.get("faces") or self.meta(n).get("F") or "–",
+                   bold(ds.get("folded_cones", "–")), ds.get("branch_points", "–"), dd.get("flipped", "–"),
+                   fmt(dd.get("mean"), 4), fmt_t(d.get("wall")),
+                   bold(xs.get("folded_cones", "–")), xs.get("branch_points", "–"), xd.get("flipped", "–"),
+                   fmt(xd.get("mean"), 4), fmt_t(x.get("wall")), "–" if dm is None else f"{dm:+.1f}%",
                    ratio_txt(x.get("wall"), d.get("wall")),
                    ("yes" if self.seamless(ev) else "**no**") if ev.get("ok") else "eval failed",
                    cell("; ".join(notes))]
             L.append("| " + " | ".join(str(c) for c in row) + " |")
         L.append("")
-        L.append(f"Folded cones in all: default {tot['d']}, preset {tot['p']}.")
+        L.extend(self.fold_summary(pairs))
         L.append("")
         return L
+
+    def fold_summary(self, pairs) -> list[str]:
+        """(i): totals over every (i) mesh where both runs succeeded."""
+        both = [(n, d, x) for n, d, x in pairs if d.get("ok") and x.get("ok")]
+        if not pairs:
+            return ["No (i) meshes."]
+        tot = {}
+        for who, k in (("default", 1), ("unguarded", 2)):
+            rs = [t[k] for t in both]
+            sm = lambda f: sum(((r.get("seams") or {}).get(f) or 0) for r in rs)  # noqa: E731
+            tot[who] = {"folded": sm("folded_cones"), "branch": sm("branch_points"),
+                        "meshes": sum(1 for r in rs if (r.get("seams") or {}).get("folded_cones")),
+                        "wall": sum(r.get("wall") or 0 for r in rs)}
+        rel = [((x["distortion"]["mean"] / d["distortion"]["mean"] - 1) * 100, n) for n, d, x in both
+               if (d.get("distortion") or {}).get("mean") and (x.get("distortion") or {}).get("mean") is not None]
+        de, un = tot["default"], tot["unguarded"]
+        txt = (f"Over all {len(pairs)} (e) meshes"
+               + (f" ({len(pairs) - len(both)} with a failed run left out)" if len(both) < len(pairs) else "")
+               + f": folded cones default **{de['folded']}** vs unguarded **{un['folded']}** (branch points "
+               f"{de['branch']} vs {un['branch']}), on {de['meshes']} vs {un['meshes']} meshes; ")
+        if rel:
+            lo, hi = min(rel), max(rel)
+            txt += (f"Δ mean (unguarded vs default) per mesh: median {statistics.median(r for r, _ in rel):+.1f}%, "
+                    f"max {hi[0]:+.1f}% ({hi[1]}), min {lo[0]:+.1f}% ({lo[1]}); ")
+        txt += (f"arap-global wall time summed over the meshes (per-mesh medians): default {fmt_t(de['wall'])} s, "
+                f"unguarded {fmt_t(un['wall'])} s ({ratio_txt(un['wall'], de['wall'])}).")
+        return [txt]
 
     def report_degenerate(self) -> list[str]:
         L = ["## (j) Degenerate geometry: intrinsic mollification", ""]

@@ -38,7 +38,8 @@
 //!   map from the face to its triangle with lengths `l_ij exp((phi_i + phi_j)/2)`
 //!   (*conformal-scale*: `A_f = exp(phi_f)`, same angles). Its fans around the
 //!   cones have (nearly) the cone angle instead of the 3D angle sum. Either
-//!   start can weight the faces near the cones (`cone_weight`, `cone_rings`),
+//!   start can weight the faces near the cones (`cone_weight`, `cone_rings`;
+//!   by default 10 within two rings),
 //!   so that the fans, not the far field through the seam translations, place
 //!   the cones: without that, the global step wraps some fans of index -1 to
 //!   `pi/2` (a folded cone).

@@ -86,6 +86,9 @@ pub struct Relocation {
     pub solves: usize,
     /// Multi-column solves during the sweeps (one per cone visit that needs any).
     pub batches: usize,
+    /// Single solves repeating a target's `phi_b` whose `G_bb` was known
+    /// from an earlier visit.
+    pub recomputed: usize,
     /// Largest mismatch, relative to the energy at the sweep's start, between
     /// the energy tracked by summing the predicted changes over a sweep and a
     /// fresh solve at its end (round-off: the changes are exact).
@@ -245,6 +248,47 @@ fn unit_rhs(n: usize, b: usize) -> Vec<f64> {
 /// (256 MiB); beyond that a column is recomputed whenever it is needed.
 const COLUMN_BUDGET: usize = 1 << 25;
 
+/// At most this many `f64` are kept for recently computed `phi_b` (64 MiB):
+/// a cone that moves to a neighbour whose `G_bb` an earlier visit computed
+/// needs that `phi_b` again.
+const RECENT_BUDGET: usize = 1 << 23;
+
+/// The most recently computed `phi_b`, by vertex, oldest evicted first.
+struct Recent {
+    cap: usize,
+    order: std::collections::VecDeque<usize>,
+    phi: HashMap<usize, Vec<f64>>,
+}
+
+impl Recent {
+    fn new(cap: usize) -> Self {
+        Self {
+            cap,
+            order: std::collections::VecDeque::new(),
+            phi: HashMap::new(),
+        }
+    }
+
+    fn insert(&mut self, v: usize, phi: Vec<f64>) {
+        if self.cap == 0 {
+            return;
+        }
+        while self.phi.len() >= self.cap {
+            let Some(old) = self.order.pop_front() else { break };
+            self.phi.remove(&old);
+        }
+        if self.phi.insert(v, phi).is_none() {
+            self.order.push_back(v);
+        }
+    }
+
+    fn take(&mut self, v: usize) -> Option<Vec<f64>> {
+        let phi = self.phi.remove(&v)?;
+        self.order.retain(|&x| x != v);
+        Some(phi)
+    }
+}
+
 /// Columns per multi-column solve when many are needed at once.
 const CHUNK: usize = 32;
 
@@ -328,6 +372,7 @@ pub fn relocate_component(
         }
     }
     let mut pending: Option<Pending> = None;
+    let mut recent = Recent::new(RECENT_BUDGET / n.max(1));
     while out.sweeps < max_sweeps {
         out.sweeps += 1;
         let mut moved = 0usize;
@@ -360,7 +405,6 @@ pub fn relocate_component(
                 });
             }
             jobs.extend(unknown.iter().map(|&b| Job::Phi(unit_rhs(n, b))));
-            let mut fresh_phi: HashMap<usize, Vec<f64>> = HashMap::new();
             if !jobs.is_empty() {
                 out.solves += jobs.len();
                 batches += 1;
@@ -378,7 +422,7 @@ pub fn relocate_component(
                 }
                 for (&b, phi_b) in unknown.iter().zip(res) {
                     diag.insert(b, energy(p, &phi_b));
-                    fresh_phi.insert(b, phi_b);
+                    recent.insert(b, phi_b);
                 }
             }
             let bound = -MIN_GAIN * e;
@@ -400,10 +444,11 @@ pub fn relocate_component(
                 }
             }
             let Some((b, de)) = best else { continue };
-            let phi_b = match fresh_phi.remove(&b) {
+            let phi_b = match recent.take(b) {
                 Some(phi_b) => phi_b,
                 None => {
                     out.solves += 1;
+                    out.recomputed += 1;
                     take1(solver.batch(vec![Job::Phi(unit_rhs(n, b))])?)?
                 }
             };
