@@ -211,6 +211,9 @@ fn run(common: &Common, source: Source<'_>) -> Result<(), StageError> {
                 r.energy_after
             ));
         }
+        for w in &c.relocation_notes {
+            diagnostics.push(format!("component {i}: relocation: {w}"));
+        }
     }
     for d in &diagnostics {
         note(&format!("cone-round: {d}"));

@@ -29,8 +29,12 @@
 //! `G_bb = sum A phi_b^2` with `phi_b` the minimizer for the right-hand side
 //! `e_b` (one solve per vertex, cached: it does not depend on the cones). After
 //! a move, `mu += q (g_b - g_a)`. The last term is `>= 0` (`G` is positive
-//! definite), so `2 q (mu_b - mu_a)` bounds the change from below and
-//! neighbours whose bound cannot reach the acceptance threshold need no solve.
+//! definite), so `2 q (mu_b - mu_a)` bounds the change from below: a cone
+//! whose every neighbour's bound misses the acceptance threshold is not
+//! evaluated (no column `g_a` is needed for it). Where the energy is zero to
+//! round-off (a cube's corners: `E ~ 1e-29`) the threshold `1e-9 E` is too,
+//! but the quadratic term of every move is not (`G` is positive definite and
+//! well above round-off), so no move is accepted there (tested).
 //!
 //! # The loop
 //! Sweep over the cones in increasing vertex id. For each, evaluate every
@@ -46,7 +50,13 @@
 //! The solves of one cone visit form one multi-column solve: the unknown
 //! `G_bb` of its neighbours and the column `g_b` of the previous cone's move,
 //! which is only needed from this visit on (on kitten, 53K vertices, four
-//! columns cost 1.8 single solves). Measured alternatives (elephant, kitten):
+//! columns cost 1.8 single solves). The `G_bb` of the unknown targets are
+//! solved for before the bound is checked, since `mu` is only current once the
+//! pending column is in; checking the bound first (the pending column alone,
+//! then only the targets that pass it) saved 13% of the solves on elephant but
+//! took 1.5 times the batches and was slower (12.5 vs 12.0 s); checking it
+//! first only on visits with no pending move saved 2% of the solves and no
+//! time. Measured alternatives (elephant, kitten):
 //! taking the first improving neighbour instead of the best one needed about
 //! as many solves; jumps of two or three rings per move needed more (every
 //! vertex of the larger neighbourhood needs its `G_bb`) and did not end lower.
@@ -244,14 +254,32 @@ fn unit_rhs(n: usize, b: usize) -> Vec<f64> {
     d
 }
 
-/// At most this many `f64` are kept for the cones' Green's function columns
-/// (256 MiB); beyond that a column is recomputed whenever it is needed.
-const COLUMN_BUDGET: usize = 1 << 25;
+/// Limits of one relocation run. The budgets only trade memory for solves:
+/// the result does not depend on them (a test checks it).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// At most this many sweeps.
+    pub max_sweeps: usize,
+    /// At most this many `f64` are kept for the cones' Green's function
+    /// columns; if all of them do not fit, none is kept and a column is
+    /// recomputed whenever it is needed.
+    pub column_budget: usize,
+    /// At most this many `f64` are kept for recently computed `phi_b`: a cone
+    /// that moves to a neighbour whose `G_bb` an earlier visit computed needs
+    /// that `phi_b` again (else one more solve).
+    pub recent_budget: usize,
+}
 
-/// At most this many `f64` are kept for recently computed `phi_b` (64 MiB):
-/// a cone that moves to a neighbour whose `G_bb` an earlier visit computed
-/// needs that `phi_b` again.
-const RECENT_BUDGET: usize = 1 << 23;
+impl Limits {
+    /// `max_sweeps` sweeps, 256 MiB for columns, 64 MiB for recent `phi_b`.
+    pub fn new(max_sweeps: usize) -> Self {
+        Self {
+            max_sweeps,
+            column_budget: 1 << 25,
+            recent_budget: 1 << 23,
+        }
+    }
+}
 
 /// The most recently computed `phi_b`, by vertex, oldest evicted first.
 struct Recent {
@@ -323,9 +351,11 @@ fn take1(v: Vec<Vec<f64>>) -> Result<Vec<f64>, RoundError> {
 }
 
 /// Relocates the cones `k_local` (local numbering, `0` = no cone) of one
-/// component in place. `rhs` is the right-hand side `k pi/2 - K` of the
-/// current cones and is updated with them. Returns what happened; the caller
-/// recomputes the metric for the final `rhs`.
+/// component in place, with [`Limits::new`]`(max_sweeps)`. `rhs` is the
+/// right-hand side `k pi/2 - K` of the current cones and is updated with them.
+/// Returns what happened; the caller recomputes the metric for the final
+/// `rhs`. On an error `rhs` and `k_local` may be partly updated: see
+/// [`relocate_or_keep`].
 pub fn relocate_component(
     p: &LocalProblem,
     solver: &mut dyn RelocationSolver,
@@ -333,21 +363,56 @@ pub fn relocate_component(
     k_local: &mut [i32],
     max_sweeps: usize,
 ) -> Result<Relocation, RoundError> {
+    relocate_component_with(p, solver, rhs, k_local, Limits::new(max_sweeps))
+}
+
+/// [`relocate_component`] on copies: on success `rhs` and `k_local` take the
+/// relocated cones; on an error they keep the greedy ones and the error is
+/// returned beside `None`, for the caller to report (relocation only
+/// improves a valid result, so its failure need not fail the stage).
+pub fn relocate_or_keep(
+    p: &LocalProblem,
+    solver: &mut dyn RelocationSolver,
+    rhs: &mut [f64],
+    k_local: &mut [i32],
+    limits: Limits,
+) -> (Option<Relocation>, Option<RoundError>) {
+    let (mut r, mut k) = (rhs.to_vec(), k_local.to_vec());
+    match relocate_component_with(p, solver, &mut r, &mut k, limits) {
+        Ok(rel) => {
+            rhs.copy_from_slice(&r);
+            k_local.copy_from_slice(&k);
+            (Some(rel), None)
+        }
+        Err(e) => (None, Some(e)),
+    }
+}
+
+/// [`relocate_component`] with explicit [`Limits`].
+pub fn relocate_component_with(
+    p: &LocalProblem,
+    solver: &mut dyn RelocationSolver,
+    rhs: &mut [f64],
+    k_local: &mut [i32],
+    limits: Limits,
+) -> Result<Relocation, RoundError> {
     let n = p.n();
     let mut out = Relocation::default();
     let (phi0, mut mu) = state(solver, rhs, &mut out)?;
     let mut e = energy(p, &phi0);
     out.energy_before = e;
     let cones0: Vec<usize> = (0..n).filter(|&i| k_local[i] != 0).collect();
-    let store = cones0.len().saturating_mul(n) <= COLUMN_BUDGET;
+    let store = cones0.len().saturating_mul(n) <= limits.column_budget;
     // Green's function columns g_v = G e_v of the current cone positions and
     // the diagonal G_vv of every vertex seen.
     let mut columns: HashMap<usize, Vec<f64>> = HashMap::new();
     let mut diag: HashMap<usize, f64> = HashMap::new();
     let mut batches = 0usize;
+    let mut recent = Recent::new(limits.recent_budget / n.max(1));
     let columns_of = |vs: &[usize],
                       solver: &mut dyn RelocationSolver,
                       diag: &mut HashMap<usize, f64>,
+                      recent: &mut Recent,
                       out: &mut Relocation|
      -> Result<Vec<Vec<f64>>, RoundError> {
         let mut gs = Vec::with_capacity(vs.len());
@@ -355,6 +420,8 @@ pub fn relocate_component(
             let phis = solver.batch(chunk.iter().map(|&v| Job::Phi(unit_rhs(n, v))).collect())?;
             for (&v, phi) in chunk.iter().zip(&phis) {
                 diag.insert(v, energy(p, phi));
+                // A cone may come back here after it (or another) left.
+                recent.insert(v, phi.clone());
             }
             let jobs = chunk
                 .iter()
@@ -367,13 +434,15 @@ pub fn relocate_component(
         Ok(gs)
     };
     if store {
-        for (v, g) in cones0.iter().zip(columns_of(&cones0, solver, &mut diag, &mut out)?) {
+        for (v, g) in cones0
+            .iter()
+            .zip(columns_of(&cones0, solver, &mut diag, &mut recent, &mut out)?)
+        {
             columns.insert(*v, g);
         }
     }
     let mut pending: Option<Pending> = None;
-    let mut recent = Recent::new(RECENT_BUDGET / n.max(1));
-    while out.sweeps < max_sweeps {
+    while out.sweeps < limits.max_sweeps {
         out.sweeps += 1;
         let mut moved = 0usize;
         let e_start = e;
@@ -431,7 +500,7 @@ pub fn relocate_component(
             }
             let g_a = match columns.get(&a) {
                 Some(g) => g.clone(),
-                None => take1(columns_of(&[a], solver, &mut diag, &mut out)?)?,
+                None => take1(columns_of(&[a], solver, &mut diag, &mut recent, &mut out)?)?,
             };
             let g_aa = diag.get(&a).copied().unwrap_or(g_a[a]);
             // Delta E = 2 q (mu_b - mu_a) + q^2 (G_aa + G_bb - 2 G_ab), exact.
@@ -467,13 +536,14 @@ pub fn relocate_component(
             moved += 1;
         }
         if let Some(pm) = pending.take() {
-            // The last move's column (for the stored columns of the next sweep).
-            out.solves += 1;
-            let g_b = take1(solver.batch(vec![Job::Mu {
-                r: unit_rhs(n, pm.target),
-                phi: pm.phi_target,
-            }])?)?;
+            // The last move's column, for the stored columns of the next sweep
+            // (without stored columns it would never be used).
             if store {
+                out.solves += 1;
+                let g_b = take1(solver.batch(vec![Job::Mu {
+                    r: unit_rhs(n, pm.target),
+                    phi: pm.phi_target,
+                }])?)?;
                 columns.insert(pm.target, g_b);
             }
         }

@@ -35,7 +35,7 @@ use cone_flatten::SolverChoice;
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
 
-use crate::relocate::{relocate_component, ClosedSolver, KktSolver};
+use crate::relocate::{relocate_or_keep, ClosedSolver, KktSolver, Limits};
 
 /// Options of the rounding stage.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -135,8 +135,12 @@ pub struct ComponentCones {
     pub n_boundary_loops: usize,
     /// Final `sum A phi^2`.
     pub energy: f64,
-    /// What cone relocation did (`None`: not run).
+    /// What cone relocation did (`None`: not run, or failed).
     pub relocation: Option<crate::relocate::Relocation>,
+    /// What went wrong in relocation, if anything: a failed Cholesky
+    /// factorization of a closed component (then the KKT path ran), or a
+    /// failed search (then the greedy cones are kept).
+    pub relocation_notes: Vec<String>,
 }
 
 /// Rounded cones and the conformal metric they define.
@@ -150,6 +154,14 @@ pub struct RoundedCones {
     pub order: Vec<RoundStep>,
     /// Per component.
     pub components: Vec<ComponentCones>,
+}
+
+/// An error's text without the component (the caller's note names it).
+fn without_component(e: &RoundError) -> String {
+    match e {
+        RoundError::Solve { source, .. } => source.to_string(),
+        e => e.to_string(),
+    }
 }
 
 /// One solve of the rounding loop: builds the component's solver on first use
@@ -390,6 +402,7 @@ pub fn round_candidates(
             }
         }
         let mut relocation = None;
+        let mut relocation_notes = Vec::new();
         if cfg.relocate && cfg.relocate_sweeps > 0 && k_local.iter().any(|&k| k != 0) {
             // The right-hand side of every interior vertex, including the one a
             // closed component leaves unconstrained (its row is implied).
@@ -398,9 +411,23 @@ pub fn round_candidates(
             }
             // A closed component's pinned Laplacian is positive definite; should
             // its Cholesky factorization fail anyway, the KKT path still works.
-            let fast = if closed { ClosedSolver::new(p, comp).ok() } else { None };
-            let r = if let Some(mut fast) = fast {
-                relocate_component(p, &mut fast, &mut rhs, &mut k_local, cfg.relocate_sweeps)?
+            let fast = if closed {
+                match ClosedSolver::new(p, comp) {
+                    Ok(f) => Some(f),
+                    Err(e) => {
+                        relocation_notes.push(format!(
+                            "{}; the constrained (KKT) path was used",
+                            without_component(&e)
+                        ));
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            let limits = Limits::new(cfg.relocate_sweeps);
+            let (r, failed) = if let Some(mut fast) = fast {
+                relocate_or_keep(p, &mut fast, &mut rhs, &mut k_local, limits)
             } else {
                 // The search always uses the incremental solver (the naive one,
                 // a reference for the rounding, would refactor for every solve).
@@ -420,11 +447,19 @@ pub fn round_candidates(
                     constrained: &constrained,
                     component: comp,
                 };
-                relocate_component(p, &mut kkt, &mut rhs, &mut k_local, cfg.relocate_sweeps)?
+                relocate_or_keep(p, &mut kkt, &mut rhs, &mut k_local, limits)
             };
-            // The final metric from the accuracy-checked constrained solver.
-            lphi = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?.0;
-            relocation = Some(r);
+            if let Some(e) = failed {
+                relocation_notes.push(format!(
+                    "failed ({}); the greedy cones were kept",
+                    without_component(&e)
+                ));
+            }
+            if r.is_some() {
+                // The final metric from the accuracy-checked constrained solve.
+                lphi = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?.0;
+            }
+            relocation = r;
         }
         for (i, &k) in k_local.iter().enumerate() {
             if k.abs() >= 4 {
@@ -451,6 +486,7 @@ pub fn round_candidates(
             n_boundary_loops: topo[c].n_boundary_loops,
             energy: energy(p, &lphi),
             relocation,
+            relocation_notes,
         });
     }
     cones.sort_by_key(|c| c.0);
@@ -530,6 +566,7 @@ pub fn metric_for_cones(
             n_boundary_loops: topo[c].n_boundary_loops,
             energy: energy(p, &lphi),
             relocation: None,
+            relocation_notes: Vec::new(),
         });
     }
     let mut cones: Vec<(VertexId, i32)> = cones.iter().copied().filter(|c| c.1 != 0).collect();

@@ -109,3 +109,55 @@ fn bad_cone_files_exit_2_naming_the_line() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("cannot tell the format"), "{err}");
 }
+
+/// `cone-round export` writes our JSON cone format; importing it gives the same
+/// cones; a CONE artifact of another mesh exits 2 and writes nothing.
+#[test]
+fn export_round_trips_through_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let (m, g, k) = inputs("torus.obj", dir.path());
+    let a = dir.path().join("a.art");
+    let (code, err) = run(&[
+        "round".as_ref(),
+        "--mesh".as_ref(),
+        m.as_os_str(),
+        "--geometry".as_ref(),
+        g.as_os_str(),
+        "--candidates".as_ref(),
+        k.as_os_str(),
+        "-o".as_ref(),
+        a.as_os_str(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let json = dir.path().join("torus.cones.json");
+    let export = |cones: &Path, mesh: &Path, out: &Path| {
+        run(&[
+            "export".as_ref(),
+            "--mesh".as_ref(),
+            mesh.as_os_str(),
+            "--cones".as_ref(),
+            cones.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ])
+    };
+    let (code, err) = export(&a, &m, &json);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&json).unwrap();
+    let rounded = read_artifact::<Cones>(&a).unwrap();
+    let n = rounded.payload.cones.len();
+    assert!(n >= 2, "the torus fixture has cones: {n}");
+    let b = dir.path().join("b.art");
+    let (code, err) = import(&m, &g, &json, &b);
+    assert_eq!(code, 0, "{err}\n{text}");
+    let imported = read_artifact::<Cones>(&b).unwrap();
+    assert_eq!(imported.payload.cones, rounded.payload.cones);
+    // Another mesh's artifact: a digest mismatch, exit 2, no file.
+    let other = tempfile::tempdir().unwrap();
+    let (m2, _, _) = inputs("cube.obj", other.path());
+    let bad = dir.path().join("bad.json");
+    let (code, err) = export(&a, &m2, &bad);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("cones"), "{err}");
+    assert!(!bad.exists());
+}

@@ -7,7 +7,11 @@ use std::f64::consts::FRAC_PI_2;
 
 use cone_flatten::problem::{local_problems, LocalProblem};
 use cone_flatten::{flatten, FlattenConfig, SolverChoice};
-use cone_round::relocate::{relocate_component, ClosedSolver, KktSolver, Relocation};
+use cone_round::relocate::{
+    relocate_component, relocate_component_with, relocate_or_keep, ClosedSolver, Job, KktSolver, Limits, Relocation,
+    RelocationSolver,
+};
+use cone_round::RoundError;
 use cone_round::{metric_for_cones, round_candidates, RoundConfig};
 use discrete_geometry::Geometry;
 use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
@@ -53,17 +57,7 @@ fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
 /// Moves the cones of `k` (index 1 each) off the cube-like corners `corners`
 /// by one edge, relocates them with `solver`, and checks they come back.
 fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Relocation {
-    let mut k = vec![0i32; p.n()];
-    for &c in corners {
-        // The smallest neighbour that is interior and not next to another corner.
-        let b = p
-            .neighbors(c)
-            .iter()
-            .copied()
-            .find(|&b| p.interior[b] && p.neighbors(b).iter().all(|x| *x == c || !corners.contains(x)))
-            .unwrap();
-        k[b] = 1;
-    }
+    let mut k = displaced(p, corners);
     let mut rhs = rhs_of(p, &k);
     let r = if closed {
         let mut s = ClosedSolver::new(p, 0).unwrap();
@@ -78,6 +72,28 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
         };
         relocate_component(p, &mut s, &mut rhs, &mut k, 100).unwrap()
     };
+    check_corners(p, corners, &k, &rhs, &r);
+    r
+}
+
+/// Index-1 cones one edge off each of `corners`.
+fn displaced(p: &LocalProblem, corners: &[usize]) -> Vec<i32> {
+    let mut k = vec![0i32; p.n()];
+    for &c in corners {
+        // The first neighbour (adjacency order) that is interior and not next
+        // to another corner.
+        let b = p
+            .neighbors(c)
+            .iter()
+            .copied()
+            .find(|&b| p.interior[b] && p.neighbors(b).iter().all(|x| *x == c || !corners.contains(x)))
+            .unwrap();
+        k[b] = 1;
+    }
+    k
+}
+
+fn check_corners(p: &LocalProblem, corners: &[usize], k: &[i32], rhs: &[f64], r: &Relocation) {
     let mut got: Vec<usize> = (0..p.n()).filter(|&i| k[i] != 0).collect();
     got.sort_unstable();
     let mut want = corners.to_vec();
@@ -97,12 +113,11 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
         "predicted changes off by {:e}",
         r.prediction_error
     );
-    let rr = rhs_of(p, &k);
+    let rr = rhs_of(p, k);
     assert!(
-        rr.iter().zip(&rhs).all(|(a, b)| (a - b).abs() < 1e-12),
+        rr.iter().zip(rhs).all(|(a, b)| (a - b).abs() < 1e-12),
         "rhs follows the cones"
     );
-    r
 }
 
 #[test]
@@ -114,10 +129,9 @@ fn displaced_cube_cones_return_to_the_corners() {
     corners_come_back(&p, &corners, true);
 }
 
-#[test]
-fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
-    // The subdivided cube without its bottom side (z = 0): a disk whose four
-    // top corners carry pi/2 each; the boundary is free (KKT path).
+/// The subdivided cube without its bottom side (z = 0): a disk whose four
+/// top corners carry pi/2 each; the boundary is free (KKT path).
+fn open_box() -> LocalProblem {
     let cube = incflat_testkit::subdivided_cube(4);
     let faces: Vec<[u32; 3]> = cube
         .faces
@@ -138,7 +152,12 @@ fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
     let faces: Vec<[u32; 3]> = faces.iter().map(|f| f.map(|v| new_id[v as usize])).collect();
     let m = ManifoldMesh::new(positions.len(), &faces).unwrap();
     let pos = VertexData::from_vec(positions);
-    let p = problem(&m, &pos);
+    problem(&m, &pos)
+}
+
+#[test]
+fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
+    let p = open_box();
     assert!(!p.interior.iter().all(|&b| b));
     let corners: Vec<usize> = (0..p.n()).filter(|&i| p.interior[i] && p.curvature[i] > 1.0).collect();
     assert_eq!(corners.len(), 4);
@@ -151,18 +170,8 @@ fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
 fn closed_fast_path_agrees_with_the_kkt_path() {
     for file in ["double_torus.obj", "icosphere.obj", "torus.obj"] {
         let (m, pos) = load_jittered(file);
-        let f = flatten(&m, &pos, &FlattenConfig::default()).unwrap();
-        let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
-        let cfg = RoundConfig {
-            relocate: false,
-            ..Default::default()
-        };
-        let greedy = round_candidates(&m, &pos, &ids, &f.phi, &cfg).unwrap();
         let p = problem(&m, &pos);
-        let mut k0 = vec![0i32; p.n()];
-        for &(v, k) in &greedy.cones {
-            k0[p.global.iter().position(|&g| g == v).unwrap()] = k;
-        }
+        let k0 = greedy_k(&m, &pos, &p);
         let (mut ka, mut kb) = (k0.clone(), k0.clone());
         let (mut ra, mut rb) = (rhs_of(&p, &k0), rhs_of(&p, &k0));
         let mut fast = ClosedSolver::new(&p, 0).unwrap();
@@ -259,6 +268,12 @@ fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
             if r.energy < 0.99 * g.energy {
                 lowered += 1;
             }
+            assert!(r.relocation_notes.is_empty(), "{file}: {:?}", r.relocation_notes);
+            assert_eq!(
+                r.relocation.is_some(),
+                r.n_cones > 0,
+                "{file}: relocation runs where there are cones"
+            );
             if let Some(rel) = r.relocation {
                 assert!(
                     (rel.energy_before - g.energy).abs() <= 1e-9 * g.energy.max(1e-12),
@@ -279,4 +294,150 @@ fn rounding_with_relocation_lowers_the_energy_of_the_greedy_cones() {
         lowered >= 2,
         "relocation lowered the energy by 1% on {lowered} fixtures only"
     );
+}
+
+/// The greedy cones of a fixture, as local `k` of its one component.
+fn greedy_k(m: &ManifoldMesh, pos: &VertexData<[f64; 3]>, p: &LocalProblem) -> Vec<i32> {
+    let f = flatten(m, pos, &FlattenConfig::default()).unwrap();
+    let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+    let cfg = RoundConfig {
+        relocate: false,
+        ..Default::default()
+    };
+    let greedy = round_candidates(m, pos, &ids, &f.phi, &cfg).unwrap();
+    let mut k0 = vec![0i32; p.n()];
+    for &(v, k) in &greedy.cones {
+        k0[p.global.iter().position(|&g| g == v).unwrap()] = k;
+    }
+    k0
+}
+
+/// The memory budgets only trade memory for solves: without any stored column
+/// or `phi_b` the moves and energies are those of the default limits, and
+/// every move repeats its target's solve.
+#[test]
+fn budgets_do_not_change_the_result() {
+    let mut cases = Vec::new();
+    for file in ["torus.obj", "icosphere.obj"] {
+        let (m, pos) = load_jittered(file);
+        let p = problem(&m, &pos);
+        let k0 = greedy_k(&m, &pos, &p);
+        cases.push((file, p, k0));
+    }
+    let p = open_box();
+    let corners: Vec<usize> = (0..p.n()).filter(|&i| p.interior[i] && p.curvature[i] > 1.0).collect();
+    let k0 = displaced(&p, &corners);
+    cases.push(("open box", p, k0));
+    for (file, p, k0) in &cases {
+        let closed = p.interior.iter().all(|&b| b);
+        let run = |limits: Limits| {
+            let (mut k, mut rhs) = (k0.clone(), rhs_of(p, k0));
+            let r = if closed {
+                let mut s = ClosedSolver::new(p, 0).unwrap();
+                relocate_component_with(p, &mut s, &mut rhs, &mut k, limits).unwrap()
+            } else {
+                let mut cs = p.solver(SolverChoice::Incremental).unwrap();
+                let constrained = p.interior.clone();
+                let mut s = KktSolver {
+                    solver: &mut cs,
+                    constrained: &constrained,
+                    component: 0,
+                };
+                relocate_component_with(p, &mut s, &mut rhs, &mut k, limits).unwrap()
+            };
+            (k, r)
+        };
+        let (ka, a) = run(Limits::new(100));
+        let (kb, b) = run(Limits {
+            column_budget: 0,
+            recent_budget: 0,
+            ..Limits::new(100)
+        });
+        assert!(a.moves > 0, "{file}: the greedy cones move");
+        assert_eq!(ka, kb, "{file}: same cones");
+        assert_eq!((a.moves, a.sweeps), (b.moves, b.sweeps), "{file}");
+        assert!(
+            (a.energy_after - b.energy_after).abs() <= 1e-12 * a.energy_before,
+            "{file}: {} vs {}",
+            a.energy_after,
+            b.energy_after
+        );
+        assert_eq!(a.recomputed, 0, "{file}: the default keeps every phi_b on a fixture");
+        assert_eq!(b.recomputed, b.moves, "{file}: no phi_b kept, every move repeats one");
+        assert!(b.solves > a.solves, "{file}: {} vs {} solves", b.solves, a.solves);
+    }
+}
+
+/// A solver that fails after `ok` batches.
+struct FailsAfter<'a> {
+    inner: ClosedSolver<'a>,
+    ok: usize,
+}
+
+impl RelocationSolver for FailsAfter<'_> {
+    fn batch(&mut self, jobs: Vec<Job>) -> Result<Vec<Vec<f64>>, RoundError> {
+        if self.ok == 0 {
+            return Err(RoundError::Internal("injected failure".into()));
+        }
+        self.ok -= 1;
+        self.inner.batch(jobs)
+    }
+}
+
+/// A failed search leaves the greedy cones and right-hand side as they were
+/// (bit for bit) and returns the error; a search that does not fail is
+/// `relocate_component`'s.
+#[test]
+fn a_failed_relocation_keeps_the_greedy_cones() {
+    let (m, pos) = load_jittered("torus.obj");
+    let p = problem(&m, &pos);
+    let k0 = greedy_k(&m, &pos, &p);
+    let rhs0 = rhs_of(&p, &k0);
+    // Fail at the start, and in the middle of the sweeps.
+    for ok in [0, 5, 20] {
+        let (mut k, mut rhs) = (k0.clone(), rhs0.clone());
+        let mut s = FailsAfter {
+            inner: ClosedSolver::new(&p, 0).unwrap(),
+            ok,
+        };
+        let (r, e) = relocate_or_keep(&p, &mut s, &mut rhs, &mut k, Limits::new(100));
+        assert!(r.is_none(), "after {ok} batches");
+        assert!(e.unwrap().to_string().contains("injected failure"));
+        assert_eq!(k, k0, "after {ok} batches");
+        assert!(rhs.iter().zip(&rhs0).all(|(a, b)| a.to_bits() == b.to_bits()));
+    }
+    let (mut k, mut rhs) = (k0.clone(), rhs0.clone());
+    let mut s = FailsAfter {
+        inner: ClosedSolver::new(&p, 0).unwrap(),
+        ok: usize::MAX,
+    };
+    let (r, e) = relocate_or_keep(&p, &mut s, &mut rhs, &mut k, Limits::new(100));
+    assert!(e.is_none());
+    let (mut k2, mut rhs2) = (k0.clone(), rhs0.clone());
+    let mut s2 = ClosedSolver::new(&p, 0).unwrap();
+    let r2 = relocate_component(&p, &mut s2, &mut rhs2, &mut k2, 100).unwrap();
+    assert_eq!(r, Some(r2));
+    assert_eq!(k, k2);
+    assert!(r2.moves > 0);
+}
+
+/// Cones already where the energy is zero to round-off (the cube's corners:
+/// the cone curvatures equal the input's) stay put, though the relative
+/// acceptance threshold is at round-off too: every move's quadratic term
+/// is positive and well above it.
+#[test]
+fn cones_at_zero_energy_stay_put() {
+    for n in [2, 4, 6] {
+        let (m, pos) = mesh_of(&incflat_testkit::subdivided_cube(n));
+        let p = problem(&m, &pos);
+        let mut k: Vec<i32> = (0..p.n()).map(|i| i32::from(p.curvature[i] > 1.0)).collect();
+        assert_eq!(k.iter().sum::<i32>(), 8);
+        let k0 = k.clone();
+        let mut rhs = rhs_of(&p, &k);
+        let mut s = ClosedSolver::new(&p, 0).unwrap();
+        let r = relocate_component(&p, &mut s, &mut rhs, &mut k, 100).unwrap();
+        assert!(r.energy_before < 1e-20, "cube {n}: {}", r.energy_before);
+        assert_eq!((r.moves, r.sweeps), (0, 1), "cube {n}");
+        assert_eq!(k, k0);
+    }
 }
