@@ -12,8 +12,9 @@ the same mesh), (h) whole-pipeline and arap-global time targets, (i) folded
 cones: the default config/arap-global.toml against the opt-in
 config/arap-global-unguarded.toml on every (e) mesh, and (j) mollification.
 
-Python 3.11 standard library only (the evaluator, run as a separate process,
-needs numpy and scipy). Runs every measurement sequentially (the machine is
+Python 3.11 standard library only (the evaluator, run as a separate process
+with this Python, needs numpy and scipy: if they are missing, the script
+installs them with pip before any measurement, or stops). Runs every measurement sequentially (the machine is
 shared: never two benchmarks at once) and writes BENCHMARKS.md.
 
     python3 tools/bench/bench.py                 # full run (what `make bench` does)
@@ -1829,6 +1830,13 @@ class Bench:
             q = self.quality_ok(n, d)
             if q:
                 miss.append(f"{n}: {', '.join(q)} (candidates {d['cand']}, max |κ| {d['max_k']:.3f}, eps {d['eps']:.3f})")
+        for n in getattr(self, "rounding", []):
+            r = self.results.get(n, {}).get("round", {})
+            tgt = ROUND_TARGETS.get(n)
+            if not r.get("ok"):
+                miss.append(f"(d) {n}: rounding failed ({r.get('error')})")
+            elif tgt is not None and (r["greedy"].get("wall") is None or r["greedy"]["wall"] > tgt):
+                miss.append(f"(d) {n}: greedy rounding {fmt_t(r['greedy'].get('wall'))} s > target {tgt:g} s")
         for n in sorted(self.results, key=lambda n: (self.meta(n).get("F") or 0, n)):
             for mode in ("incremental", "naive"):
                 r = self.results[n].get(mode)
@@ -1908,6 +1916,21 @@ def loglog_fit(pts):
     return k, a0, r2
 
 
+def ensure_evaluator_deps():
+    """The evaluator (run with this Python) needs numpy and scipy: install them
+    with pip if missing, and stop before any measurement if that fails (else
+    every evaluator verdict of the run would be a failure)."""
+    probe = [sys.executable, "-c", "import numpy, scipy"]
+    if subprocess.run(probe, capture_output=True).returncode == 0:
+        return
+    log("the evaluator needs numpy and scipy: pip install numpy scipy")
+    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "numpy", "scipy"],
+                       capture_output=True, text=True)
+    if r.returncode != 0 or subprocess.run(probe, capture_output=True).returncode != 0:
+        sys.exit(f"bench: numpy and scipy are needed by the evaluator and could not be installed: "
+                 f"{(r.stderr or r.stdout).strip()[-500:]}")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default="target/release", help="directory with the stage binaries")
@@ -1932,6 +1955,8 @@ def main():
     if bad:
         ap.error(f"--sections: unknown {', '.join(sorted(bad))} (known: {','.join(ALL_SECTIONS)})")
     os.chdir(REPO)
+    if {"e", "g", "i", "j"} & set(x.strip() for x in args.sections.split(",")):
+        ensure_evaluator_deps()
     b = Bench(args)
     b.run()
     text = b.report()
