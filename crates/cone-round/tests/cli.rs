@@ -53,12 +53,9 @@ fn import(m: &Path, g: &Path, cones: &Path, out: &Path) -> (i32, String) {
     ])
 }
 
-#[test]
-fn round_and_import_give_the_same_cones_on_the_cube() {
-    let dir = tempfile::tempdir().unwrap();
-    let (m, g, k) = inputs("cube.obj", dir.path());
-    let (a, b) = (dir.path().join("a.art"), dir.path().join("b.art"));
-    let (code, err) = run(&[
+/// `cone-round round` of the CAND `k` for the MESH `m` and GEOM `g`, into `out`.
+fn round(m: &Path, g: &Path, k: &Path, out: &Path) -> (i32, String) {
+    run(&[
         "round".as_ref(),
         "--mesh".as_ref(),
         m.as_os_str(),
@@ -67,8 +64,16 @@ fn round_and_import_give_the_same_cones_on_the_cube() {
         "--candidates".as_ref(),
         k.as_os_str(),
         "-o".as_ref(),
-        a.as_os_str(),
-    ]);
+        out.as_os_str(),
+    ])
+}
+
+#[test]
+fn round_and_import_give_the_same_cones_on_the_cube() {
+    let dir = tempfile::tempdir().unwrap();
+    let (m, g, k) = inputs("cube.obj", dir.path());
+    let (a, b) = (dir.path().join("a.art"), dir.path().join("b.art"));
+    let (code, err) = round(&m, &g, &k, &a);
     assert_eq!(code, 0, "{err}");
     let json = incflat_testkit::fixtures_dir().join("../cones/cube.cones.json");
     let (code, err) = import(&m, &g, &json, &b);
@@ -117,17 +122,7 @@ fn export_round_trips_through_import() {
     let dir = tempfile::tempdir().unwrap();
     let (m, g, k) = inputs("torus.obj", dir.path());
     let a = dir.path().join("a.art");
-    let (code, err) = run(&[
-        "round".as_ref(),
-        "--mesh".as_ref(),
-        m.as_os_str(),
-        "--geometry".as_ref(),
-        g.as_os_str(),
-        "--candidates".as_ref(),
-        k.as_os_str(),
-        "-o".as_ref(),
-        a.as_os_str(),
-    ]);
+    let (code, err) = round(&m, &g, &k, &a);
     assert_eq!(code, 0, "{err}");
     let json = dir.path().join("torus.cones.json");
     let export = |cones: &Path, mesh: &Path, out: &Path| {

@@ -59,9 +59,17 @@ fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
 fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Relocation {
     let mut k = displaced(p, corners);
     let mut rhs = rhs_of(p, &k);
-    let r = if closed {
+    let r = relocate_on(p, closed, &mut rhs, &mut k, Limits::new(100));
+    check_corners(p, corners, &k, &rhs, &r);
+    r
+}
+
+/// Relocation with the Cholesky path (`closed`) or the KKT path on every
+/// interior vertex.
+fn relocate_on(p: &LocalProblem, closed: bool, rhs: &mut [f64], k: &mut [i32], limits: Limits) -> Relocation {
+    if closed {
         let mut s = ClosedSolver::new(p, 0).unwrap();
-        relocate_component(p, &mut s, &mut rhs, &mut k, 100).unwrap()
+        relocate_component_with(p, &mut s, rhs, k, limits).unwrap()
     } else {
         let mut cs = p.solver(SolverChoice::Incremental).unwrap();
         let constrained = p.interior.clone();
@@ -70,10 +78,8 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
             constrained: &constrained,
             component: 0,
         };
-        relocate_component(p, &mut s, &mut rhs, &mut k, 100).unwrap()
-    };
-    check_corners(p, corners, &k, &rhs, &r);
-    r
+        relocate_component_with(p, &mut s, rhs, k, limits).unwrap()
+    }
 }
 
 /// Index-1 cones one edge off each of `corners`.
@@ -332,19 +338,7 @@ fn budgets_do_not_change_the_result() {
         let closed = p.interior.iter().all(|&b| b);
         let run = |limits: Limits| {
             let (mut k, mut rhs) = (k0.clone(), rhs_of(p, k0));
-            let r = if closed {
-                let mut s = ClosedSolver::new(p, 0).unwrap();
-                relocate_component_with(p, &mut s, &mut rhs, &mut k, limits).unwrap()
-            } else {
-                let mut cs = p.solver(SolverChoice::Incremental).unwrap();
-                let constrained = p.interior.clone();
-                let mut s = KktSolver {
-                    solver: &mut cs,
-                    constrained: &constrained,
-                    component: 0,
-                };
-                relocate_component_with(p, &mut s, &mut rhs, &mut k, limits).unwrap()
-            };
+            let r = relocate_on(p, closed, &mut rhs, &mut k, limits);
             (k, r)
         };
         let (ka, a) = run(Limits::new(100));
