@@ -347,7 +347,10 @@ fn budgets_do_not_change_the_result() {
             recent_budget: 0,
             ..Limits::new(100)
         });
-        assert!(a.moves > 0, "{file}: the greedy cones move");
+        assert!(
+            a.moves > 0,
+            "{file}: the start cones (greedy, or displaced on the open box) move"
+        );
         assert_eq!(ka, kb, "{file}: same cones");
         assert_eq!((a.moves, a.sweeps), (b.moves, b.sweeps), "{file}");
         assert!(
