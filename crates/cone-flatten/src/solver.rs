@@ -106,7 +106,9 @@
 //!
 //! Everything runs on one thread (`Par::Seq`) and results are deterministic.
 
+mod energy;
 mod factor;
+mod free;
 mod incremental;
 mod naive;
 mod problem;
@@ -115,6 +117,8 @@ use std::time::Instant;
 
 use faer::sparse::SparseColMat;
 
+pub use energy::{Column, EnergyForm};
+pub use free::FreeRhs;
 use incremental::Incremental;
 use naive::NaiveSystem;
 use problem::Problem;
@@ -441,6 +445,8 @@ impl ConstrainedSolver {
 enum Refiner<'a> {
     Inc(&'a mut Incremental),
     Naive(Box<NaiveSystem>),
+    /// A factorization of exactly the current constraint set ([`EnergyForm`]).
+    Factor(&'a factor::KktFactor),
 }
 
 impl Refiner<'_> {
@@ -448,6 +454,11 @@ impl Refiner<'_> {
         match self {
             Refiner::Inc(inc) => Ok(inc.apply_inverse(p, r)),
             Refiner::Naive(sys) => sys.apply_inverse(p, r),
+            Refiner::Factor(f) => {
+                let mut x = r.to_vec();
+                f.solve(&mut x);
+                Ok(x)
+            }
         }
     }
 }

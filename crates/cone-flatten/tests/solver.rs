@@ -418,3 +418,104 @@ fn input_errors() {
         Err(SolveError::AllConstrained)
     ));
 }
+
+/// The energy form reproduces the accurate solver: `E(d)` of a dense
+/// right-hand side, the exact change of a two-vertex move computed from
+/// columns, the columns' linearity (`image(e_v) = column(v)`), the parallel
+/// batch equal to single columns bit for bit, and `phi` from an image.
+#[test]
+fn energy_form_matches_constrained_solver() {
+    use cone_flatten::solver::EnergyForm;
+    for (name, m) in meshes() {
+        let s = setup(&m);
+        let n = s.areas.len();
+        let closed = s.interior.iter().all(|&b| b);
+        // Every interior vertex constrained; a closed mesh leaves its last vertex free.
+        let mut c = s.interior.clone();
+        if closed {
+            c[n - 1] = false;
+        }
+        let mut rng = Lcg(7);
+        let d: Vec<f64> = (0..n).map(|_| rng.uniform() - 0.5).collect();
+        let mut solver = ConstrainedSolver::new(&s.lap, &s.areas, &s.interior, opts(SolverKind::Incremental)).unwrap();
+        let energy_of = |phi: &[f64]| phi.iter().zip(&s.areas).map(|(p, a)| a * p * p).sum::<f64>();
+        let mut form = EnergyForm::new(&s.lap, &s.areas, &c).unwrap();
+        // A closed mesh's right-hand side must sum to zero (Gauss-Bonnet): put the rest on the free row.
+        let mut d = d;
+        if closed {
+            let sum: f64 = d[..n - 1].iter().sum();
+            d[n - 1] = -sum;
+        }
+        let e_ref = energy_of(&solver.solve(&c, &d).unwrap().phi);
+        let y = form.image(&d);
+        let e = form.energy(&y);
+        // Unrefined, the form loses accuracy with the conditioning: 1e-13 on
+        // the regular meshes, 1.6e-8 on the r^3-graded disk.
+        let tol = if name == "graded_disk" { 1e-6 } else { 1e-9 };
+        assert!((e - e_ref).abs() <= tol * e_ref, "{name}: E {e} vs solver {e_ref}");
+        let phi = form.phi(&y);
+        let phi_ref = solver.solve(&c, &d).unwrap().phi;
+        assert!(
+            max_diff(&phi, &phi_ref) <= tol * max_abs(&phi_ref),
+            "{name}: phi from the image"
+        );
+        // The refined solve on the form's own factorization is the accurate solver's.
+        let refined = form.solve(&d).unwrap();
+        assert!(
+            refined.residual <= 1e-10 * max_abs(&d).max(1.0),
+            "{name}: residual {:e}",
+            refined.residual
+        );
+        assert!(
+            max_diff(&refined.phi, &phi_ref) <= 1e-9 * max_abs(&phi_ref),
+            "{name}: refined phi"
+        );
+        // A move of q from a to b (two constrained vertices, or onto the free one).
+        let interior: Vec<usize> = (0..n).filter(|&i| c[i]).collect();
+        let (a, b) = (interior[interior.len() / 3], interior[2 * interior.len() / 3]);
+        for (a, b) in [(a, b), (a, if closed { n - 1 } else { b })] {
+            let q = 0.7;
+            let (ya, yb) = (form.column(a), form.column(b));
+            let predicted = e
+                + 2.0 * q * (form.dot(&yb, &y) - form.dot(&ya, &y))
+                + q * q * (form.norm2(&ya) + form.norm2(&yb) - 2.0 * form.cross(&ya, &yb));
+            let mut d2 = d.clone();
+            d2[a] -= q;
+            d2[b] += q;
+            if closed {
+                let sum: f64 = d2[..n - 1].iter().sum();
+                d2[n - 1] = -sum;
+            }
+            let e2 = energy_of(&solver.solve(&c, &d2).unwrap().phi);
+            assert!(
+                (predicted - e2).abs() <= tol * e2.max(e),
+                "{name}: move {a}->{b}: {predicted} vs {e2}"
+            );
+            let mut y2 = y.clone();
+            form.add(&mut y2, q, &yb);
+            form.add(&mut y2, -q, &ya);
+            assert!(
+                (form.energy(&y2) - e2).abs() <= tol * e2.max(e),
+                "{name}: updated image"
+            );
+        }
+        // Columns are images of unit right-hand sides, and a batch is the single ones bit for bit.
+        let vs: Vec<usize> = interior.iter().copied().step_by(interior.len() / 9 + 1).collect();
+        let batch = form.columns(&vs);
+        for (&v, col) in vs.iter().zip(&batch) {
+            let single = form.column(v);
+            assert_eq!(
+                form.norm2(col).to_bits(),
+                form.norm2(&single).to_bits(),
+                "{name}: batch column {v}"
+            );
+            let mut e_v = vec![0.0; n];
+            e_v[v] = 1.0;
+            let dense = form.image(&e_v);
+            assert!(
+                (form.energy(&dense) - form.norm2(col)).abs() <= 1e-12 * form.norm2(col),
+                "{name}: column {v}"
+            );
+        }
+    }
+}

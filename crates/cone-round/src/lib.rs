@@ -7,6 +7,7 @@
 
 pub mod artifact;
 pub mod import;
+pub mod metric;
 pub mod relocate;
 pub mod round;
 

@@ -201,11 +201,11 @@ fn run(common: &Common, source: Source<'_>) -> Result<(), StageError> {
         if let Some(r) = &c.relocation {
             let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
             diagnostics.push(format!(
-                "component {i}: relocation: {} in {} ({}; {} batched, {} repeated), energy {:.6e} -> {:.6e}",
+                "component {i}: relocation: {} in {} ({} in {}, {} recomputed), energy {:.6e} -> {:.6e}",
                 plural(r.moves, "move"),
                 plural(r.sweeps, "sweep"),
-                plural(r.solves, "solve"),
-                r.batches,
+                plural(r.columns, "column"),
+                plural(r.batches, "batch").replace("batchs", "batches"),
                 r.recomputed,
                 r.energy_before,
                 r.energy_after

@@ -8,8 +8,11 @@
 //! to a multiple of `pi/2` (ties: smaller vertex id), fix it to that multiple
 //! `k pi / 2` with the constraint `(L phi)_i = k pi / 2 - K_i` (eq. 8; `k = 0`
 //! makes it flat), re-solve `min sum A phi^2` and update the other candidates'
-//! curvatures. Every step adds one constraint, which the incremental solver
-//! absorbs as a bordered (Schur complement) update of its factorization.
+//! curvatures. By default the steps run on one energy form
+//! ([`crate::metric`]): the free candidates' right-hand sides solve a small
+//! dense problem that shrinks by one unknown per step; with `solver =
+//! "naive"` (the reference) or too many candidates, every step is one
+//! constrained solve.
 //!
 //! On a closed component the last candidate needs no solve: Gauss-Bonnet
 //! (`sum (L phi)_i = 0`) makes its curvature `(4 chi - sum k) pi / 2` exactly, so
@@ -30,12 +33,13 @@
 use std::f64::consts::FRAC_PI_2;
 
 use cone_flatten::problem::{local_problems, LocalProblem};
-use cone_flatten::solver::{ConstrainedSolver, SolveError};
+use cone_flatten::solver::{ConstrainedSolver, EnergyForm, SolveError};
 use cone_flatten::SolverChoice;
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
 
-use crate::relocate::{relocate_or_keep, ClosedSolver, KktSolver, Limits};
+use crate::metric::Metric;
+use crate::relocate::{relocate_or_keep, Limits};
 
 /// Options of the rounding stage.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -189,7 +193,7 @@ fn solve_step(
     Ok((phi, kappa))
 }
 
-fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
+pub(crate) fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
     phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
 }
 
@@ -264,10 +268,14 @@ pub fn round_candidates(
         let four_chi = 4 * topo[c].euler_characteristic;
         let mut constrained: Vec<bool> = (0..n).map(|i| p.interior[i] && !is_cand[p.global[i].index()]).collect();
         let mut rhs: Vec<f64> = p.curvature.iter().map(|k| -k).collect();
-        let mut lphi: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
-        let mut kappa: Vec<f64> = p.curvature_of(&lphi);
-        let mut remaining: Vec<usize> = (0..n).filter(|&i| is_cand[p.global[i].index()]).collect();
-        let mut solver: Option<ConstrainedSolver> = None;
+        let phi_start: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
+        // The first choice reads the flattening's metric, every later one the
+        // metric's after its latest step.
+        let mut kappa: Vec<f64> = p.curvature_of(&phi_start);
+        let cand_local: Vec<bool> = p.global.iter().map(|v| is_cand[v.index()]).collect();
+        let mut metric = Metric::new(p, cfg.solver, comp, &cand_local, phi_start)?;
+        let mut solved = false;
+        let mut remaining: Vec<usize> = (0..n).filter(|&i| cand_local[i]).collect();
         let mut sum_k = 0i64;
         let mut n_cones = 0usize;
         let mut k_local = vec![0i32; n];
@@ -301,13 +309,15 @@ pub fn round_candidates(
             } else {
                 constrained[i] = true;
                 rhs[i] = f64::from(k) * FRAC_PI_2 - p.curvature[i];
-                (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
+                metric.resolve(p, &constrained, &rhs)?;
+                kappa = metric.kappa().to_vec();
+                solved = true;
             }
             order.push(RoundStep {
                 vertex: v,
                 curvature: before,
                 k,
-                energy: energy(p, &lphi),
+                energy: metric.energy(p),
             });
             k_local[i] = k;
             if last {
@@ -374,12 +384,14 @@ pub fn round_candidates(
                             rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
                         }
                     }
-                    (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
+                    metric.resolve(p, &constrained, &rhs)?;
+                    kappa = metric.kappa().to_vec();
+                    solved = true;
                     order.push(RoundStep {
                         vertex: p.global[j],
                         curvature: kappa[j],
                         k: k_local[j],
-                        energy: energy(p, &lphi),
+                        energy: metric.energy(p),
                     });
                     continue;
                 };
@@ -392,16 +404,19 @@ pub fn round_candidates(
                         rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
                     }
                 }
-                (lphi, kappa) = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?;
+                metric.resolve(p, &constrained, &rhs)?;
+                kappa = metric.kappa().to_vec();
+                solved = true;
                 order.push(RoundStep {
                     vertex: p.global[w],
                     curvature: before_w,
                     k: sign,
-                    energy: energy(p, &lphi),
+                    energy: metric.energy(p),
                 });
             }
         }
         let mut relocation = None;
+        let mut relocated = false;
         let mut relocation_notes = Vec::new();
         if cfg.relocate && cfg.relocate_sweeps > 0 && k_local.iter().any(|&k| k != 0) {
             // The right-hand side of every interior vertex, including the one a
@@ -409,45 +424,25 @@ pub fn round_candidates(
             for i in (0..n).filter(|&i| p.interior[i]) {
                 rhs[i] = f64::from(k_local[i]) * FRAC_PI_2 - p.curvature[i];
             }
-            // A closed component's pinned Laplacian is positive definite; should
-            // its Cholesky factorization fail anyway, the KKT path still works.
-            let fast = if closed {
-                match ClosedSolver::new(p, comp) {
-                    Ok(f) => Some(f),
-                    Err(e) => {
-                        relocation_notes.push(format!(
-                            "{}; the constrained (KKT) path was used",
-                            without_component(&e)
-                        ));
-                        None
-                    }
-                }
-            } else {
-                None
-            };
+            // Relocation runs on the metric's energy form, or on one of this
+            // constraint set (every interior vertex, on a closed component all
+            // but the free last candidate, whose row Gauss-Bonnet implies);
+            // should its factorization fail, the greedy cones are kept.
             let limits = Limits::new(cfg.relocate_sweeps);
-            let (r, failed) = if let Some(mut fast) = fast {
-                relocate_or_keep(p, &mut fast, &mut rhs, &mut k_local, limits)
-            } else {
-                // The search always uses the incremental solver (the naive one,
-                // a reference for the rounding, would refactor for every solve).
-                let mut own = None;
-                let s = match (&mut solver, cfg.solver) {
-                    (Some(s), SolverChoice::Incremental) => s,
-                    _ => own.insert(
-                        p.solver(SolverChoice::Incremental)
-                            .map_err(|source| RoundError::Solve {
-                                component: comp,
-                                source,
-                            })?,
-                    ),
-                };
-                let mut kkt = KktSolver {
-                    solver: s,
-                    constrained: &constrained,
-                    component: comp,
-                };
-                relocate_or_keep(p, &mut kkt, &mut rhs, &mut k_local, limits)
+            let mut own = None;
+            let form = match metric.form() {
+                Some(f) => Ok(f),
+                None => EnergyForm::new(&p.laplacian, &p.areas, &constrained).map(|f| own.insert(f)),
+            };
+            let (r, failed) = match form {
+                Ok(form) => relocate_or_keep(p, form, &mut rhs, &mut k_local, limits),
+                Err(source) => (
+                    None,
+                    Some(RoundError::Solve {
+                        component: comp,
+                        source,
+                    }),
+                ),
             };
             if let Some(e) = failed {
                 relocation_notes.push(format!(
@@ -455,12 +450,19 @@ pub fn round_candidates(
                     without_component(&e)
                 ));
             }
-            if r.is_some() {
-                // The final metric from the accuracy-checked constrained solve.
-                lphi = solve_step(p, cfg.solver, comp, &mut solver, &constrained, &rhs)?.0;
-            }
+            relocated = r.is_some();
             relocation = r;
         }
+        // The final metric, accuracy-checked: after relocation a solve for the
+        // moved cones; else the greedy loop's last metric (the flattening's if
+        // there was nothing to round).
+        let lphi = if relocated {
+            metric.final_phi(p, &constrained, &rhs)?
+        } else if solved {
+            metric.current_phi()?
+        } else {
+            p.global.iter().map(|&v| phi0[v]).collect()
+        };
         for (i, &k) in k_local.iter().enumerate() {
             if k.abs() >= 4 {
                 return Err(RoundError::ConeTooLarge { vertex: p.global[i], k });

@@ -1,17 +1,15 @@
-//! Cone relocation (crates/cone-round/src/relocate.rs): exact energy changes,
-//! both solve paths, and known optimal cone positions.
+//! Cone relocation (crates/cone-round/src/relocate.rs): exact energy changes
+//! (the same moves as a search that re-solves for every move), and known
+//! optimal cone positions.
 
 #![allow(clippy::unwrap_used)] // a test: panics are failures
 
 use std::f64::consts::FRAC_PI_2;
 
 use cone_flatten::problem::{local_problems, LocalProblem};
+use cone_flatten::solver::EnergyForm;
 use cone_flatten::{flatten, FlattenConfig, SolverChoice};
-use cone_round::relocate::{
-    relocate_component, relocate_component_with, relocate_or_keep, ClosedSolver, Job, KktSolver, Limits, Relocation,
-    RelocationSolver,
-};
-use cone_round::RoundError;
+use cone_round::relocate::{relocate_component, relocate_component_with, relocate_or_keep, Limits, Relocation};
 use cone_round::{metric_for_cones, round_candidates, RoundConfig};
 use discrete_geometry::Geometry;
 use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
@@ -64,22 +62,23 @@ fn corners_come_back(p: &LocalProblem, corners: &[usize], closed: bool) -> Reloc
     r
 }
 
-/// Relocation with the Cholesky path (`closed`) or the KKT path on every
-/// interior vertex.
-fn relocate_on(p: &LocalProblem, closed: bool, rhs: &mut [f64], k: &mut [i32], limits: Limits) -> Relocation {
+/// The constraint set relocation runs on: every interior vertex, on a closed
+/// component all but the last (its row is implied).
+fn constraint_set(p: &LocalProblem, closed: bool) -> Vec<bool> {
+    let mut c = p.interior.clone();
     if closed {
-        let mut s = ClosedSolver::new(p, 0).unwrap();
-        relocate_component_with(p, &mut s, rhs, k, limits).unwrap()
-    } else {
-        let mut cs = p.solver(SolverChoice::Incremental).unwrap();
-        let constrained = p.interior.clone();
-        let mut s = KktSolver {
-            solver: &mut cs,
-            constrained: &constrained,
-            component: 0,
-        };
-        relocate_component_with(p, &mut s, rhs, k, limits).unwrap()
+        c[p.n() - 1] = false;
     }
+    c
+}
+
+fn form_of(p: &LocalProblem, closed: bool) -> EnergyForm {
+    EnergyForm::new(&p.laplacian, &p.areas, &constraint_set(p, closed)).unwrap()
+}
+
+/// Relocation on the energy form of [`constraint_set`].
+fn relocate_on(p: &LocalProblem, closed: bool, rhs: &mut [f64], k: &mut [i32], limits: Limits) -> Relocation {
+    relocate_component_with(p, &mut form_of(p, closed), rhs, k, limits).unwrap()
 }
 
 /// Index-1 cones one edge off each of `corners`.
@@ -170,63 +169,91 @@ fn displaced_cones_of_an_open_box_return_to_its_top_corners() {
     corners_come_back(&p, &corners, false);
 }
 
-/// On a closed component the Cholesky path and the constrained KKT path make
-/// the same moves, and the tracked energy is that of a fresh solve.
+/// The reference search: the same sweeps, admissible targets and acceptance
+/// rule, but every move's energy from a full accuracy-checked solve.
+fn reference_relocation(p: &LocalProblem, closed: bool, k0: &[i32], max_sweeps: usize) -> (Vec<i32>, f64, usize) {
+    let constrained = constraint_set(p, closed);
+    let mut solver = p.solver(SolverChoice::Incremental).unwrap();
+    let mut e_of = |rhs: &[f64]| energy(p, &solver.solve(&constrained, rhs).unwrap().phi);
+    let mut k = k0.to_vec();
+    let mut rhs = rhs_of(p, &k);
+    let mut e = e_of(&rhs);
+    let mut moves = 0;
+    for _ in 0..max_sweeps {
+        let mut moved = 0;
+        for a in (0..p.n()).filter(|&i| k[i] != 0).collect::<Vec<_>>() {
+            let q = f64::from(k[a]) * FRAC_PI_2;
+            let mut best: Option<(usize, f64)> = None;
+            for &b in p.neighbors(a) {
+                if !(p.interior[b] && k[b] == 0 && p.neighbors(b).iter().all(|&x| x == a || k[x] == 0)) {
+                    continue;
+                }
+                let mut r = rhs.clone();
+                r[a] -= q;
+                r[b] += q;
+                let de = e_of(&r) - e;
+                if de < best.map_or(-1e-9 * e, |x| x.1) {
+                    best = Some((b, de));
+                }
+            }
+            if let Some((b, _)) = best {
+                rhs[a] -= q;
+                rhs[b] += q;
+                k[b] = k[a];
+                k[a] = 0;
+                e = e_of(&rhs);
+                moved += 1;
+            }
+        }
+        moves += moved;
+        if moved == 0 {
+            break;
+        }
+    }
+    (k, e, moves)
+}
+
+/// The search on the energy form makes the moves of the reference search
+/// (which re-solves for every candidate move), its tracked energy is that of
+/// the final cones' metric, and the cones stay isolated with the same indices.
 #[test]
-fn closed_fast_path_agrees_with_the_kkt_path() {
-    for file in ["double_torus.obj", "icosphere.obj", "torus.obj"] {
+fn moves_match_a_search_that_resolves_every_move() {
+    let mut moving = 0;
+    for file in ["double_torus.obj", "icosphere.obj", "torus.obj", "annulus.obj"] {
         let (m, pos) = load_jittered(file);
         let p = problem(&m, &pos);
+        let closed = p.interior.iter().all(|&b| b);
         let k0 = greedy_k(&m, &pos, &p);
-        let (mut ka, mut kb) = (k0.clone(), k0.clone());
-        let (mut ra, mut rb) = (rhs_of(&p, &k0), rhs_of(&p, &k0));
-        let mut fast = ClosedSolver::new(&p, 0).unwrap();
-        let a = relocate_component(&p, &mut fast, &mut ra, &mut ka, 100).unwrap();
-        let mut cs = p.solver(SolverChoice::Incremental).unwrap();
-        let mut constrained = p.interior.clone();
-        constrained[0] = false;
-        let mut kkt = KktSolver {
-            solver: &mut cs,
-            constrained: &constrained,
-            component: 0,
-        };
-        let b = relocate_component(&p, &mut kkt, &mut rb, &mut kb, 100).unwrap();
-        assert_eq!(ka, kb, "{file}: same cones");
-        assert_eq!((a.moves, a.sweeps), (b.moves, b.sweeps), "{file}");
+        let (mut k, mut rhs) = (k0.clone(), rhs_of(&p, &k0));
+        let r = relocate_on(&p, closed, &mut rhs, &mut k, Limits::new(100));
+        let (k_ref, e_ref, moves_ref) = reference_relocation(&p, closed, &k0, 100);
+        moving += usize::from(r.moves > 0);
+        assert_eq!(k, k_ref, "{file}: same cones as the reference search");
+        assert_eq!(r.moves, moves_ref, "{file}");
         assert!(
-            (a.energy_after - b.energy_after).abs() <= 1e-9 * a.energy_before,
-            "{file}"
+            (r.energy_after - e_ref).abs() <= 1e-9 * r.energy_before,
+            "{file}: {} vs reference {e_ref}",
+            r.energy_after
         );
-        assert!(a.energy_after <= a.energy_before, "{file}");
-        for r in [&a, &b] {
-            assert!(
-                r.prediction_error < 1e-8,
-                "{file}: predicted changes off by {:e}",
-                r.prediction_error
-            );
-        }
-        // The tracked energy (sum of the predicted changes, resynchronized per
-        // sweep) is the energy of the final cones' metric.
-        let phi = cs.solve(&constrained, &rb).unwrap().phi;
-        let exact = energy(&p, &phi);
+        assert!(r.energy_after <= r.energy_before, "{file}");
         assert!(
-            (exact - a.energy_after).abs() <= 1e-9 * exact.max(1e-12),
-            "{file}: {exact} vs {}",
-            a.energy_after
+            r.prediction_error < 1e-8,
+            "{file}: predicted changes off by {:e}",
+            r.prediction_error
         );
-        // The same indices, only moved; no two cones adjacent.
-        let mut kk: Vec<i32> = ka.iter().copied().filter(|&k| k != 0).collect();
+        let mut kk: Vec<i32> = k.iter().copied().filter(|&k| k != 0).collect();
         let mut k0s: Vec<i32> = k0.iter().copied().filter(|&k| k != 0).collect();
         kk.sort_unstable();
         k0s.sort_unstable();
         assert_eq!(kk, k0s, "{file}");
-        for i in (0..p.n()).filter(|&i| ka[i] != 0) {
+        for i in (0..p.n()).filter(|&i| k[i] != 0) {
             assert!(
-                p.neighbors(i).iter().all(|&j| ka[j] == 0),
+                p.neighbors(i).iter().all(|&j| k[j] == 0),
                 "{file}: cones at {i} and a neighbour"
             );
         }
     }
+    assert!(moving >= 2, "the greedy cones moved on {moving} fixtures only");
 }
 
 /// Through `round_candidates`: relocation never raises the energy, keeps the
@@ -318,9 +345,9 @@ fn greedy_k(m: &ManifoldMesh, pos: &VertexData<[f64; 3]>, p: &LocalProblem) -> V
     k0
 }
 
-/// The memory budgets only trade memory for solves: without any stored column
-/// or `phi_b` the moves and energies are those of the default limits, and
-/// every move repeats its target's solve.
+/// The column budget only trades memory for work: without any stored column
+/// the moves and energies are those of the default limits, and columns are
+/// recomputed.
 #[test]
 fn budgets_do_not_change_the_result() {
     let mut cases = Vec::new();
@@ -344,7 +371,6 @@ fn budgets_do_not_change_the_result() {
         let (ka, a) = run(Limits::new(100));
         let (kb, b) = run(Limits {
             column_budget: 0,
-            recent_budget: 0,
             ..Limits::new(100)
         });
         assert!(
@@ -359,30 +385,15 @@ fn budgets_do_not_change_the_result() {
             a.energy_after,
             b.energy_after
         );
-        assert_eq!(a.recomputed, 0, "{file}: the default keeps every phi_b on a fixture");
-        assert_eq!(b.recomputed, b.moves, "{file}: no phi_b kept, every move repeats one");
-        assert!(b.solves > a.solves, "{file}: {} vs {} solves", b.solves, a.solves);
+        assert_eq!(a.recomputed, 0, "{file}: the default keeps every column on a fixture");
+        assert!(b.recomputed > 0, "{file}: no column kept, so some are recomputed");
+        assert_eq!(b.columns, a.columns + b.recomputed, "{file}");
     }
 }
 
-/// A solver that fails after `ok` batches.
-struct FailsAfter<'a> {
-    inner: ClosedSolver<'a>,
-    ok: usize,
-}
-
-impl RelocationSolver for FailsAfter<'_> {
-    fn batch(&mut self, jobs: Vec<Job>) -> Result<Vec<Vec<f64>>, RoundError> {
-        if self.ok == 0 {
-            return Err(RoundError::Internal("injected failure".into()));
-        }
-        self.ok -= 1;
-        self.inner.batch(jobs)
-    }
-}
-
-/// A failed search leaves the greedy cones and right-hand side as they were
-/// (bit for bit) and returns the error; a search that does not fail is
+/// A failed search (here: a non-finite right-hand side, so a non-finite
+/// energy) leaves the greedy cones and right-hand side as they were (bit for
+/// bit) and returns the error; a search that does not fail is
 /// `relocate_component`'s.
 #[test]
 fn a_failed_relocation_keeps_the_greedy_cones() {
@@ -390,29 +401,20 @@ fn a_failed_relocation_keeps_the_greedy_cones() {
     let p = problem(&m, &pos);
     let k0 = greedy_k(&m, &pos, &p);
     let rhs0 = rhs_of(&p, &k0);
-    // Fail at the start, and in the middle of the sweeps.
-    for ok in [0, 5, 20] {
-        let (mut k, mut rhs) = (k0.clone(), rhs0.clone());
-        let mut s = FailsAfter {
-            inner: ClosedSolver::new(&p, 0).unwrap(),
-            ok,
-        };
-        let (r, e) = relocate_or_keep(&p, &mut s, &mut rhs, &mut k, Limits::new(100));
-        assert!(r.is_none(), "after {ok} batches");
-        assert!(e.unwrap().to_string().contains("injected failure"));
-        assert_eq!(k, k0, "after {ok} batches");
-        assert!(rhs.iter().zip(&rhs0).all(|(a, b)| a.to_bits() == b.to_bits()));
-    }
+    let mut form = form_of(&p, true);
+    let mut bad = rhs0.clone();
+    bad[3] = f64::NAN;
+    let (mut k, mut rhs) = (k0.clone(), bad.clone());
+    let (r, e) = relocate_or_keep(&p, &mut form, &mut rhs, &mut k, Limits::new(100));
+    assert!(r.is_none());
+    assert!(e.unwrap().to_string().contains("non-finite"));
+    assert_eq!(k, k0);
+    assert!(rhs.iter().zip(&bad).all(|(a, b)| a.to_bits() == b.to_bits()));
     let (mut k, mut rhs) = (k0.clone(), rhs0.clone());
-    let mut s = FailsAfter {
-        inner: ClosedSolver::new(&p, 0).unwrap(),
-        ok: usize::MAX,
-    };
-    let (r, e) = relocate_or_keep(&p, &mut s, &mut rhs, &mut k, Limits::new(100));
+    let (r, e) = relocate_or_keep(&p, &mut form, &mut rhs, &mut k, Limits::new(100));
     assert!(e.is_none());
     let (mut k2, mut rhs2) = (k0.clone(), rhs0.clone());
-    let mut s2 = ClosedSolver::new(&p, 0).unwrap();
-    let r2 = relocate_component(&p, &mut s2, &mut rhs2, &mut k2, 100).unwrap();
+    let r2 = relocate_component(&p, &mut form, &mut rhs2, &mut k2, 100).unwrap();
     assert_eq!(r, Some(r2));
     assert_eq!(k, k2);
     assert!(r2.moves > 0);
@@ -431,8 +433,7 @@ fn cones_at_zero_energy_stay_put() {
         assert_eq!(k.iter().sum::<i32>(), 8);
         let k0 = k.clone();
         let mut rhs = rhs_of(&p, &k);
-        let mut s = ClosedSolver::new(&p, 0).unwrap();
-        let r = relocate_component(&p, &mut s, &mut rhs, &mut k, 100).unwrap();
+        let r = relocate_component(&p, &mut form_of(&p, true), &mut rhs, &mut k, 100).unwrap();
         assert!(r.energy_before < 1e-20, "cube {n}: {}", r.energy_before);
         assert_eq!((r.moves, r.sweeps), (0, 1), "cube {n}");
         assert_eq!(k, k0);

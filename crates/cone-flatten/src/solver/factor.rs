@@ -426,13 +426,18 @@ impl KktFactor {
         &self.diag
     }
 
+    /// Dense forward substitution `y <- Lf^{-1} y` over the whole factor (permuted order).
+    pub(super) fn forward(&self, y: &mut [f64]) {
+        let mut tmp = Vec::new();
+        for s in 0..self.sn.n_super() {
+            self.forward_supernode(s, y, &mut tmp);
+        }
+    }
+
     /// Full solve `x <- M^{-1} x` in original order.
     pub(super) fn solve(&self, x: &mut [f64]) {
         let mut y: Vec<f64> = self.fwd.iter().map(|&o| x[o]).collect();
-        let mut tmp = Vec::new();
-        for s in 0..self.sn.n_super() {
-            self.forward_supernode(s, &mut y, &mut tmp);
-        }
+        self.forward(&mut y);
         self.diag_solve(&mut y);
         self.backward(&mut y);
         for (q, &o) in self.fwd.iter().enumerate() {
@@ -443,6 +448,11 @@ impl KktFactor {
     /// Original index of permuted position `q`.
     pub(super) fn fwd(&self) -> &[usize] {
         &self.fwd
+    }
+
+    /// Permuted position of original unknown `o`.
+    pub(super) fn inv(&self) -> &[usize] {
+        &self.inv
     }
 
     /// Number of supernodes.
