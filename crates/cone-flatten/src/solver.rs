@@ -193,6 +193,9 @@ pub enum RefactorReason {
     Cancellation,
     /// [`SolverKind::Naive`] factorizes every solve.
     Naive,
+    /// A caller set up a [`FreeRhs`] problem (one factorization of every
+    /// constrainable row) and continues on it.
+    FreeSet,
 }
 
 /// Statistics of one solve (for tests and benchmarks).

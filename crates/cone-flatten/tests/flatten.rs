@@ -147,6 +147,11 @@ fn naive_and_incremental_solvers_agree() {
             assert!((a.phi[v] - b.phi[v]).abs() < 1e-8, "{file}: phi at {v}");
         }
         assert_eq!(a.history.len(), b.history.len(), "{file}");
+        // The incremental run ends on the free vertices' right-hand sides
+        // (these fixtures have few free vertices early on), the naive one never.
+        let switched = |h: &[cone_flatten::StepRecord]| h.iter().any(|r| r.refactored.as_deref() == Some("FreeSet"));
+        assert!(switched(&a.history), "{file}: the incremental run switches to FreeRhs");
+        assert!(!switched(&b.history), "{file}");
     }
 }
 
