@@ -34,7 +34,7 @@
 
 use faer::sparse::SparseColMat;
 
-use super::factor::KktFactor;
+use super::factor::{BatchScratch, KktFactor};
 use super::problem::Problem;
 use super::{refine_loop, Refiner, Solution, SolveError, SolveStats, SolverOptions};
 
@@ -70,6 +70,9 @@ impl Scratch {
     }
 }
 
+/// Right-hand sides per batched forward substitution.
+const BATCH: usize = 32;
+
 /// `E(d)` for one fixed constraint set (see the [module docs](self)).
 pub struct EnergyForm {
     problem: Problem,
@@ -78,6 +81,7 @@ pub struct EnergyForm {
     /// `W_k = -1 / Df_kk`, permuted order.
     weight: Vec<f64>,
     scratch: Scratch,
+    batch: BatchScratch,
 }
 
 impl EnergyForm {
@@ -110,6 +114,7 @@ impl EnergyForm {
             constrained: constrained.to_vec(),
             weight,
             scratch: Scratch::new(dim, ns),
+            batch: BatchScratch::new(ns),
         })
     }
 
@@ -137,9 +142,27 @@ impl EnergyForm {
         Self::column_with(&self.factor, &self.problem, &mut self.scratch, v)
     }
 
-    /// The images of `d = e_v` for every `v` of `vs`, in order.
+    /// The images of `d = e_v` for every `v` of `vs`, in order, computed in
+    /// batches of [`BATCH`] that read each factor column on their paths once
+    /// (bit for bit the single columns).
     pub fn columns(&mut self, vs: &[usize]) -> Vec<Column> {
-        vs.iter().map(|&v| self.column(v)).collect()
+        let p = &self.problem;
+        let mut out = Vec::with_capacity(vs.len());
+        for chunk in vs.chunks(BATCH) {
+            let rhs: Vec<[(usize, f64); 1]> = chunk
+                .iter()
+                .filter_map(|&v| p.lam_of(v).map(|k| [(p.n + k, p.scale[v])]))
+                .collect();
+            let refs: Vec<&[(usize, f64)]> = rhs.iter().map(|r| &r[..]).collect();
+            let mut solved = self.factor.sparse_forward_batch(&refs, &mut self.batch).into_iter();
+            for &v in chunk {
+                out.push(match p.lam_of(v) {
+                    Some(_) => solved.next().map(|(idx, val)| Column { idx, val }).unwrap_or_default(),
+                    None => Column::default(),
+                });
+            }
+        }
+        out
     }
 
     /// The image `y` of a dense right-hand side `d` (read where constrained).

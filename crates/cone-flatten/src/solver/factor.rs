@@ -36,6 +36,25 @@ struct Supernodes {
     path_len: Vec<usize>,
 }
 
+/// Scratch of [`KktFactor::sparse_forward_batch`] (`off` all `usize::MAX` between uses).
+pub(super) struct BatchScratch {
+    off: Vec<usize>,
+    reached: Vec<usize>,
+    x: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+impl BatchScratch {
+    pub(super) fn new(n_super: usize) -> Self {
+        Self {
+            off: vec![usize::MAX; n_super],
+            reached: Vec::new(),
+            x: Vec::new(),
+            tmp: Vec::new(),
+        }
+    }
+}
+
 impl Supernodes {
     fn n_super(&self) -> usize {
         self.begin.len() - 1
@@ -359,6 +378,125 @@ impl KktFactor {
             }
         }
         (idx, val, flops)
+    }
+
+    /// The flops [`KktFactor::sparse_forward`] counts for right-hand side `b`
+    /// (`mark` all `false` on entry and exit).
+    pub(super) fn forward_flops(&self, b: &[(usize, f64)], mark: &mut [bool], reached: &mut Vec<usize>) -> f64 {
+        reached.clear();
+        for &(o, _) in b {
+            let mut s = self.sn.col_to_sn[self.inv[o]];
+            while s != usize::MAX && !mark[s] {
+                mark[s] = true;
+                reached.push(s);
+                s = self.sn.parent[s];
+            }
+        }
+        let mut f = 0.0;
+        for &s in reached.iter() {
+            mark[s] = false;
+            let c = self.sn.begin[s + 1] - self.sn.begin[s];
+            let pl = self.sn.pat_ptr[s + 1] - self.sn.pat_ptr[s];
+            f += (c * (c.saturating_sub(1)) / 2 + c * pl) as f64;
+        }
+        f
+    }
+
+    /// [`KktFactor::sparse_forward`] for several sparse right-hand sides at
+    /// once, each given by `(original index, value)` pairs: every factor column on
+    /// the union of their elimination-tree paths is read once for the whole
+    /// batch instead of once per right-hand side. Each result is bit for bit
+    /// the single solve's (the same operations in the same order per
+    /// right-hand side). Returns the nonzeros (permuted indices, ascending).
+    pub(super) fn sparse_forward_batch(
+        &self,
+        rhs: &[&[(usize, f64)]],
+        sc: &mut BatchScratch,
+    ) -> Vec<(Vec<u32>, Vec<f64>)> {
+        let k = rhs.len();
+        let sn = &self.sn;
+        sc.reached.clear();
+        for &(o, _) in rhs.iter().flat_map(|b| b.iter()) {
+            let mut s = sn.col_to_sn[self.inv[o]];
+            while s != usize::MAX && sc.off[s] == usize::MAX {
+                sc.off[s] = 0;
+                sc.reached.push(s);
+                s = sn.parent[s];
+            }
+        }
+        sc.reached.sort_unstable();
+        let mut rows = 0usize;
+        for &s in &sc.reached {
+            sc.off[s] = rows;
+            rows += sn.begin[s + 1] - sn.begin[s];
+        }
+        let compact = |off: &[usize], q: usize| {
+            let s = sn.col_to_sn[q];
+            off[s] + q - sn.begin[s]
+        };
+        // Column-major: right-hand side r occupies x[r * rows..(r + 1) * rows].
+        sc.x.clear();
+        sc.x.resize(rows * k, 0.0);
+        for (r, b) in rhs.iter().enumerate() {
+            for &(o, v) in b.iter() {
+                let q = compact(&sc.off, self.inv[o]);
+                sc.x[r * rows + q] += v;
+            }
+        }
+        for &s in &sc.reached {
+            let b = sn.begin[s];
+            let c = sn.begin[s + 1] - b;
+            let o = sc.off[s];
+            let pat = &sn.pattern[sn.pat_ptr[s]..sn.pat_ptr[s + 1]];
+            let nrows = c + pat.len();
+            let blk = &self.factor[sn.val_ptr[s]..sn.val_ptr[s + 1]];
+            let pl = pat.len();
+            sc.tmp.clear();
+            sc.tmp.resize(pl * k, 0.0);
+            for jj in 0..c {
+                let col = &blk[jj * nrows..(jj + 1) * nrows];
+                // The factor column stays in cache across the right-hand sides.
+                for r in 0..k {
+                    let x = &mut sc.x[r * rows + o..r * rows + o + c];
+                    let xj = x[jj];
+                    if xj == 0.0 {
+                        continue;
+                    }
+                    for (xi, &l) in x[jj + 1..].iter_mut().zip(&col[jj + 1..c]) {
+                        *xi -= l * xj;
+                    }
+                    for (ti, &l) in sc.tmp[r * pl..(r + 1) * pl].iter_mut().zip(&col[c..]) {
+                        *ti += l * xj;
+                    }
+                }
+            }
+            for (pi, &q) in pat.iter().enumerate() {
+                let d = compact(&sc.off, q);
+                for r in 0..k {
+                    sc.x[r * rows + d] -= sc.tmp[r * pl + pi];
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(k);
+        for r in 0..k {
+            let mut idx = Vec::new();
+            let mut val = Vec::new();
+            for &s in &sc.reached {
+                let o = sc.off[s];
+                for q in sn.begin[s]..sn.begin[s + 1] {
+                    let x = sc.x[r * rows + o + q - sn.begin[s]];
+                    if x != 0.0 {
+                        idx.push(q as u32);
+                        val.push(x);
+                    }
+                }
+            }
+            out.push((idx, val));
+        }
+        for &s in &sc.reached {
+            sc.off[s] = usize::MAX;
+        }
+        out
     }
 
     /// One supernode of the forward substitution `x <- Lf^{-1} x` (unit lower).

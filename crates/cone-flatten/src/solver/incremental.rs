@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use super::factor::KktFactor;
+use super::factor::{BatchScratch, KktFactor};
 use super::problem::Problem;
 use super::{RefactorReason, SolveError, SolverOptions};
 
@@ -33,6 +33,7 @@ pub(super) struct Incremental {
     work: Vec<f64>,
     mark: Vec<bool>,
     reached: Vec<usize>,
+    batch: BatchScratch,
     row_buf: Vec<(usize, f64)>,
     /// Weighted border flops spent since the last factorization (ski-rental policy).
     spent: f64,
@@ -60,6 +61,9 @@ const CANCEL_TOL: f64 = 1e-8;
 /// kernels). Measured on fandisk / elephant: 7 to 25.
 const BORDER_FLOP_WEIGHT: f64 = 16.0;
 
+/// New border rows per batched forward substitution.
+const BATCH: usize = 32;
+
 impl Incremental {
     pub(super) fn new(p: &Problem) -> Result<Self, SolveError> {
         let factor = KktFactor::new(p)?;
@@ -76,6 +80,7 @@ impl Incremental {
             work: vec![0.0; dim],
             mark: vec![false; ns],
             reached: Vec::new(),
+            batch: BatchScratch::new(ns),
             row_buf: Vec::new(),
             spent: 0.0,
         })
@@ -149,8 +154,20 @@ impl Incremental {
                 rep.t_solve += t.elapsed().as_secs_f64();
             }
             let t = Instant::now();
+            // The new rows' forward substitutions, batched (bit for bit the single ones).
+            let mut rows: Vec<Vec<(usize, f64)>> = Vec::with_capacity(new.len());
             for &i in &new {
-                match self.add_row(p, i) {
+                p.bhat_row(i, &mut self.row_buf);
+                rows.push(self.row_buf.clone());
+            }
+            let mut zs = Vec::with_capacity(new.len());
+            for chunk in rows.chunks(BATCH) {
+                let refs: Vec<&[(usize, f64)]> = chunk.iter().map(|r| &r[..]).collect();
+                zs.extend(self.factor.sparse_forward_batch(&refs, &mut self.batch));
+            }
+            for ((&i, row), (z_idx, z_val)) in new.iter().zip(&rows).zip(zs) {
+                let flops = self.factor.forward_flops(row, &mut self.mark, &mut self.reached);
+                match self.add_row(p, i, z_idx, z_val, flops) {
                     Some(f) => {
                         rep.update_flops += f;
                         rep.added += 1;
@@ -197,12 +214,10 @@ impl Incremental {
         self.factor.solve(&mut self.w0);
     }
 
-    /// Adds vertex `i` to the border; `None` if its Schur pivot is lost to cancellation.
-    fn add_row(&mut self, p: &Problem, i: usize) -> Option<f64> {
-        p.bhat_row(i, &mut self.row_buf);
-        let (z_idx, z_val, mut flops) =
-            self.factor
-                .sparse_forward(&self.row_buf, &mut self.work, &mut self.mark, &mut self.reached);
+    /// Adds vertex `i` to the border given `z = Lf^{-1} P^T bhat_i` (and the
+    /// flops of its forward substitution); `None` if its Schur pivot is lost
+    /// to cancellation.
+    fn add_row(&mut self, p: &Problem, i: usize, z_idx: Vec<u32>, z_val: Vec<f64>, mut flops: f64) -> Option<f64> {
         let diag = self.factor.diag();
         let mut gjj = 0.0;
         let mut gabs = 0.0;
