@@ -334,12 +334,13 @@ pub fn jacobian(frame: &Frame, u: [c64; 3]) -> (c64, c64) {
 
 /// `min_R ||J - R||_F` from `(alpha, beta)`.
 pub fn distortion(alpha: c64, beta: c64) -> f64 {
-    (2.0 * ((alpha.norm() - 1.0).powi(2) + beta.norm_sqr())).sqrt()
+    (2.0 * ((alpha.norm_sqr().sqrt() - 1.0).powi(2) + beta.norm_sqr())).sqrt()
 }
 
 /// Closest rotation (unit complex number).
 fn closest_rotation(alpha: c64) -> c64 {
-    let n = alpha.norm();
+    // sqrt rather than hypot: O(1) values, and this runs per face per iteration.
+    let n = alpha.norm_sqr().sqrt();
     if n > 0.0 && n.is_finite() {
         alpha / n
     } else {

@@ -68,7 +68,8 @@ pub(crate) fn objective(
         let (d1, d2) = (uv[w[1]] - uv[w[0]], uv[w[2]] - uv[w[0]]);
         let alpha = c1 * d1 + c2 * d2;
         let beta = b1 * d1 + b2 * d2;
-        let na = alpha.norm();
+        // |alpha| by sqrt, not hypot (a libm call): values are O(1), and this is the hot loop.
+        let na = alpha.norm_sqr().sqrt();
         let det = alpha.norm_sqr() - beta.norm_sqr();
         let m = (DELTA - det).max(0.0);
         let a = fr.area;

@@ -212,6 +212,34 @@ impl EnergyForm {
         acc
     }
 
+    /// The Gram matrix `H_ab = <c_a, c_b>` of `cols` (row-major, symmetric):
+    /// each column in turn is scattered weighted into a dense vector and the
+    /// others are gathered against it (`O(m^2 nnz)` without merging).
+    pub fn gram(&mut self, cols: &[Column]) -> Vec<f64> {
+        let m = cols.len();
+        let mut h = vec![0.0; m * m];
+        let dense = &mut self.scratch.work;
+        for a in 0..m {
+            for (&q, &x) in cols[a].idx.iter().zip(&cols[a].val) {
+                dense[q as usize] = self.weight[q as usize] * x;
+            }
+            for b in 0..=a {
+                let acc: f64 = cols[b]
+                    .idx
+                    .iter()
+                    .zip(&cols[b].val)
+                    .map(|(&q, &x)| dense[q as usize] * x)
+                    .sum();
+                h[a * m + b] = acc;
+                h[b * m + a] = acc;
+            }
+            for &q in &cols[a].idx {
+                dense[q as usize] = 0.0;
+            }
+        }
+        h
+    }
+
     /// `E = <y, y>` of an image.
     pub fn energy(&self, y: &[f64]) -> f64 {
         y.iter().zip(&self.weight).map(|(x, w)| w * x * x).sum()

@@ -142,14 +142,7 @@ impl FreeRhs {
         let free: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
         let cols = form.columns(&free);
         let m = free.len();
-        let mut h = vec![0.0; m * m];
-        for a in 0..m {
-            for b in 0..=a {
-                let x = form.cross(&cols[a], &cols[b]);
-                h[a * m + b] = x;
-                h[b * m + a] = x;
-            }
-        }
+        let h = form.gram(&cols);
         let hinv = spd_inverse(&h, m)
             .ok_or_else(|| SolveError::Factorization("the free vertices' matrix is not positive definite".into()))?;
         let y0 = form.image(&d);
