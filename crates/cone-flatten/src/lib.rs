@@ -119,7 +119,8 @@ pub struct StepRecord {
     pub energy: f64,
     /// Wall-clock time of the solve (not stored in artifacts).
     pub seconds: f64,
-    /// Why the solve refactorized, if it did (`Initial`, `CostModel`, ...).
+    /// Why the solve refactorized, if it did (`Initial`, `CostModel`, ...;
+    /// `FreeSet`: the step that switched to the free vertices' right-hand sides).
     pub refactored: Option<String>,
     /// Constraints handled by the bordered update after the solve.
     pub bordered: usize,
