@@ -568,14 +568,14 @@ class Bench:
     @staticmethod
     def parse_relocation(stderr: str) -> dict | None:
         """cone-round's relocation lines (one per component), summed over the
-        components: moves, sweeps, solves, energy before / after."""
-        pat = (r"component (\d+): relocation: (\d+) moves? in (\d+) sweeps? \((\d+) solves?[^)]*\), "
+        components: moves, sweeps, energy-form columns, energy before / after."""
+        pat = (r"component (\d+): relocation: (\d+) moves? in (\d+) sweeps? \((\d+) columns?[^)]*\), "
                r"energy ([-+0-9.eE]+) -> ([-+0-9.eE]+)")
         comps = [m.groups() for m in re.finditer(pat, stderr)]
         if not comps:
             return None
         return {"components": len(comps), "moves": sum(int(c[1]) for c in comps),
-                "sweeps": sum(int(c[2]) for c in comps), "solves": sum(int(c[3]) for c in comps),
+                "sweeps": sum(int(c[2]) for c in comps), "columns": sum(int(c[3]) for c in comps),
                 "energy_before": sum(float(c[4]) for c in comps), "energy_after": sum(float(c[5]) for c in comps)}
 
     def round_cones(self, name) -> dict:

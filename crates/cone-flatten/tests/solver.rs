@@ -519,3 +519,67 @@ fn energy_form_matches_constrained_solver() {
         }
     }
 }
+
+/// The free-right-hand-side problem is the constrained minimizer: with a
+/// random free set (adjacent free vertices included), after fixing some of
+/// them and changing fixed right-hand sides, its energy, its free
+/// right-hand sides `(L phi)_j` and its refined solve match the accurate
+/// solver's with the free vertices unconstrained.
+#[test]
+fn free_rhs_matches_the_constrained_solver() {
+    use cone_flatten::solver::FreeRhs;
+    for (name, m) in meshes() {
+        let s = setup(&m);
+        let n = s.areas.len();
+        let closed = s.interior.iter().all(|&b| b);
+        let mut rng = Lcg(11);
+        let free: Vec<bool> = (0..n).map(|i| s.interior[i] && rng.uniform() < 0.15).collect();
+        let mut d: Vec<f64> = (0..n).map(|_| rng.uniform() - 0.5).collect();
+        let pinned = if closed { (0..n).rev().find(|&i| !free[i]) } else { None };
+        let mut fr = FreeRhs::new(&s.lap, &s.areas, &s.interior, &free, &d, pinned).unwrap();
+        let mut solver = ConstrainedSolver::new(&s.lap, &s.areas, &s.interior, opts(SolverKind::Incremental)).unwrap();
+        let mut c: Vec<bool> = (0..n).map(|i| s.interior[i] && !free[i]).collect();
+        // Measured: 1e-15 / 1e-12 on the regular meshes, 1e-15 / 1e-9 on the graded disk.
+        let (tol, tol_x) = if name == "graded_disk" {
+            (1e-9, 1e-8)
+        } else {
+            (1e-12, 1e-10)
+        };
+        for round in 0..3 {
+            if round > 0 {
+                // Fix every third free vertex and change two fixed right-hand sides.
+                let f: Vec<usize> = fr.free().to_vec();
+                for &j in f.iter().step_by(3) {
+                    c[j] = true;
+                    d[j] = rng.uniform() - 0.5;
+                }
+                let fixed: Vec<usize> = (0..n).filter(|&i| c[i]).collect();
+                for &i in &[fixed[0], fixed[fixed.len() / 2]] {
+                    d[i] += 0.25;
+                }
+                fr.sync(&c, &d).unwrap();
+            }
+            let sol = solver.solve(&c, &d).unwrap();
+            let e_ref: f64 = sol.phi.iter().zip(&s.areas).map(|(p, a)| a * p * p).sum();
+            assert!(
+                (fr.energy() - e_ref).abs() <= tol * e_ref,
+                "{name} round {round}: energy {} vs {e_ref}",
+                fr.energy()
+            );
+            let lphi = s.lap.as_ref() * faer::Col::from_fn(n, |i| sol.phi[i]);
+            for (&j, &t) in fr.free().iter().zip(fr.free_rhs()) {
+                assert!(
+                    (t - lphi[j]).abs() <= tol_x,
+                    "{name} round {round}: free rhs at {j}: {t} vs {}",
+                    lphi[j]
+                );
+            }
+            let phi = fr.solve().unwrap().phi;
+            assert!(
+                max_diff(&phi, &sol.phi) <= tol_x * max_abs(&sol.phi),
+                "{name} round {round}: phi"
+            );
+            assert!(!fr.free().is_empty(), "{name}: free vertices remain");
+        }
+    }
+}
