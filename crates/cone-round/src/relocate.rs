@@ -34,8 +34,8 @@
 //!
 //! This replaced a search on Green's function columns (`L^{-1}` and the
 //! multipliers, two full solves per evaluated target): on kitten (53K
-//! vertices) 1467 full solves took 8.9 s; the same moves now cost about 1400
-//! sparse columns (BENCHMARKS.md (d)).
+//! vertices) 1467 full solves took 8.9 s; the same 314 moves now cost 990
+//! sparse columns (2.7K nonzeros each, batched per visit) and take about 1.2 s.
 //!
 //! # The loop
 //! Sweep over the cones in increasing vertex id. For each, evaluate every

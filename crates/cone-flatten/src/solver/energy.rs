@@ -24,9 +24,9 @@
 //!
 //! `y_v` is sparse: its forward substitution only touches the supernodes on
 //! the elimination-tree path from `v`'s multiplier to the root, a small part
-//! of the factor (on kitten, 53K vertices, about a twentieth of a full
-//! solve). `W` is indefinite (`Df` has `+` pivots for `u`, `-` for `mu`), but
-//! the form it defines on images of right-hand sides is positive definite.
+//! of the factor (on kitten, 53K vertices: 2.7K of 106K entries). `W` is
+//! indefinite (`Df` has `+` pivots for `u`, `-` for `mu`), but the form it
+//! defines on images of right-hand sides is positive definite.
 //!
 //! The factorization is used as is, without iterative refinement: callers
 //! use this form to *choose* (cone moves, rounding order) and recompute their
