@@ -23,7 +23,7 @@ use cone_flatten::problem::LocalProblem;
 use cone_flatten::solver::{ConstrainedSolver, EnergyForm, FreeRhs};
 use cone_flatten::SolverChoice;
 
-use crate::round::RoundError;
+use crate::round::{solve_step, RoundError};
 
 /// At most this many candidates use the free-candidate problem.
 pub const FORM_MAX: usize = 512;
@@ -47,14 +47,7 @@ pub struct Solved {
 
 impl Solved {
     fn resolve(&mut self, p: &LocalProblem, constrained: &[bool], rhs: &[f64]) -> Result<(), RoundError> {
-        let solver = match &mut self.solver {
-            Some(x) => x,
-            None => self
-                .solver
-                .insert(p.solver(self.choice).map_err(solve_err(self.component))?),
-        };
-        self.phi = solver.solve(constrained, rhs).map_err(solve_err(self.component))?.phi;
-        self.kappa = p.curvature_of(&self.phi);
+        (self.phi, self.kappa) = solve_step(p, self.choice, self.component, &mut self.solver, constrained, rhs)?;
         Ok(())
     }
 }

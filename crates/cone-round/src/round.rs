@@ -170,7 +170,7 @@ fn without_component(e: &RoundError) -> String {
 
 /// One solve of the rounding loop: builds the component's solver on first use
 /// and returns the new `phi` and curvature `K + L phi`.
-fn solve_step(
+pub(crate) fn solve_step(
     p: &LocalProblem,
     choice: SolverChoice,
     component: u32,

@@ -123,11 +123,6 @@ impl EnergyForm {
         self.problem.n
     }
 
-    /// Whether vertex `v`'s row is in the constraint set.
-    pub fn is_constrained(&self, v: usize) -> bool {
-        self.constrained[v]
-    }
-
     fn column_with(factor: &KktFactor, problem: &Problem, s: &mut Scratch, v: usize) -> Column {
         let Some(k) = problem.lam_of(v) else {
             return Column::default();
