@@ -49,6 +49,11 @@ const TIE: f64 = 1e-9;
 /// constrained solve of the whole mesh.
 const FREE_MAX: usize = 256;
 
+/// `sum A phi^2`.
+fn energy_of(p: &LocalProblem, phi: &[f64]) -> f64 {
+    phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
+}
+
 struct State<'p> {
     p: &'p LocalProblem,
     solver: ConstrainedSolver,
@@ -122,14 +127,7 @@ impl State<'_> {
             if !switched {
                 f.sync(&self.constrained, &self.rhs).map_err(err)?;
             }
-            for i in 0..p.n() {
-                if let Some(d) = f.fixed_rhs(i) {
-                    self.kappa[i] = p.curvature[i] + d;
-                }
-            }
-            for (&j, &t) in f.free().iter().zip(f.free_rhs()) {
-                self.kappa[j] = p.curvature[j] + t;
-            }
+            f.curvatures_into(&p.curvature, &mut self.kappa);
             self.energy = f.energy();
             let secs = t.elapsed().as_secs_f64();
             self.last = SolveStats {
@@ -143,7 +141,7 @@ impl State<'_> {
             self.phi = sol.phi;
             self.last = sol.stats;
             self.kappa = p.curvature_of(&self.phi);
-            self.energy = self.phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum();
+            self.energy = energy_of(p, &self.phi);
         }
         self.n_solves += 1;
         Ok(t.elapsed().as_secs_f64())
@@ -156,7 +154,7 @@ impl State<'_> {
             let sol = f.solve().map_err(|source| FlattenError::Solve { component, source })?;
             self.phi = sol.phi;
             self.kappa = self.p.curvature_of(&self.phi);
-            self.energy = self.phi.iter().zip(&self.p.areas).map(|(f, a)| a * f * f).sum();
+            self.energy = energy_of(self.p, &self.phi);
         }
         Ok(())
     }

@@ -60,19 +60,6 @@ pub struct FormMetric {
     kappa: Vec<f64>,
 }
 
-impl FormMetric {
-    fn refresh(&mut self, p: &LocalProblem) {
-        for i in 0..p.n() {
-            if let Some(d) = self.free.fixed_rhs(i) {
-                self.kappa[i] = p.curvature[i] + d;
-            }
-        }
-        for (&j, &t) in self.free.free().iter().zip(self.free.free_rhs()) {
-            self.kappa[j] = p.curvature[j] + t;
-        }
-    }
-}
-
 fn solve_err(component: u32) -> impl Fn(cone_flatten::solver::SolveError) -> RoundError {
     move |source| RoundError::Solve { component, source }
 }
@@ -103,7 +90,7 @@ impl Metric {
                     component,
                     kappa: vec![f64::NAN; n],
                 };
-                f.refresh(p);
+                f.free.curvatures_into(&p.curvature, &mut f.kappa);
                 return Ok(Metric::Form(Box::new(f)));
             }
         }
@@ -124,7 +111,7 @@ impl Metric {
             Metric::Solved(s) => s.resolve(p, constrained, rhs),
             Metric::Form(f) => {
                 f.free.sync(constrained, rhs).map_err(solve_err(f.component))?;
-                f.refresh(p);
+                f.free.curvatures_into(&p.curvature, &mut f.kappa);
                 Ok(())
             }
         }

@@ -138,10 +138,10 @@ impl Columns {
         }
     }
 
-    /// The columns of `vs`, computing the missing ones as one batch.
+    /// The columns of `vs`, computing the missing ones as one batch (evicting
+    /// old ones beyond the budget only after `vs`'s are taken).
     fn get(&mut self, form: &mut EnergyForm, vs: &[usize], out: &mut Relocation) -> Vec<Rc<Column>> {
         let missing: Vec<usize> = vs.iter().copied().filter(|v| !self.col.contains_key(v)).collect();
-        let mut fresh: HashMap<usize, Rc<Column>> = HashMap::new();
         if !missing.is_empty() {
             out.batches += 1;
             out.columns += missing.len();
@@ -149,22 +149,12 @@ impl Columns {
                 if self.norm2.insert(v, form.norm2(&c)).is_some() {
                     out.recomputed += 1;
                 }
-                fresh.insert(v, Rc::new(c));
+                self.stored += c.nnz();
+                self.col.insert(v, Rc::new(c));
+                self.order.push_back(v);
             }
         }
-        let cols: Vec<Rc<Column>> = vs
-            .iter()
-            .map(|v| match fresh.get(v) {
-                Some(c) => Rc::clone(c),
-                None => Rc::clone(&self.col[v]),
-            })
-            .collect();
-        for &v in &missing {
-            let c = Rc::clone(&fresh[&v]);
-            self.stored += c.nnz();
-            self.col.insert(v, c);
-            self.order.push_back(v);
-        }
+        let cols: Vec<Rc<Column>> = vs.iter().map(|v| Rc::clone(&self.col[v])).collect();
         while self.stored > self.budget {
             let Some(old) = self.order.pop_front() else { break };
             if let Some(c) = self.col.remove(&old) {

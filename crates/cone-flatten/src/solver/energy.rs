@@ -123,18 +123,18 @@ impl EnergyForm {
         self.problem.n
     }
 
-    fn column_with(factor: &KktFactor, problem: &Problem, s: &mut Scratch, v: usize) -> Column {
-        let Some(k) = problem.lam_of(v) else {
+    /// The image `y_v` of `d = e_v` (empty for a vertex outside the constraint
+    /// set), by the single sparse forward substitution.
+    pub fn column(&mut self, v: usize) -> Column {
+        let p = &self.problem;
+        let Some(k) = p.lam_of(v) else {
             return Column::default();
         };
-        let b = [(problem.n + k, problem.scale[v])];
-        let (idx, val, _) = factor.sparse_forward(&b, &mut s.work, &mut s.mark, &mut s.reached);
+        let s = &mut self.scratch;
+        let (idx, val, _) =
+            self.factor
+                .sparse_forward(&[(p.n + k, p.scale[v])], &mut s.work, &mut s.mark, &mut s.reached);
         Column { idx, val }
-    }
-
-    /// The image `y_v` of `d = e_v` (empty for a vertex outside the constraint set).
-    pub fn column(&mut self, v: usize) -> Column {
-        Self::column_with(&self.factor, &self.problem, &mut self.scratch, v)
     }
 
     /// The images of `d = e_v` for every `v` of `vs`, in order, computed in

@@ -271,9 +271,18 @@ impl FreeRhs {
         &self.t
     }
 
-    /// Whether vertex `i` has a fixed right-hand side, and which.
-    pub fn fixed_rhs(&self, i: usize) -> Option<f64> {
-        self.fixed[i].then(|| self.d[i])
+    /// The curvatures `K + L phi` of the current minimizer on constrainable
+    /// vertices (`K + d` where fixed, `K + t` where free), written into
+    /// `kappa`; other entries are left as they are.
+    pub fn curvatures_into(&self, curvature: &[f64], kappa: &mut [f64]) {
+        for (i, k) in kappa.iter_mut().enumerate() {
+            if self.fixed[i] {
+                *k = curvature[i] + self.d[i];
+            }
+        }
+        for (&j, &t) in self.free.iter().zip(&self.t) {
+            kappa[j] = curvature[j] + t;
+        }
     }
 
     /// `sum A phi^2` of the current minimizer.
