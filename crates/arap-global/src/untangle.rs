@@ -47,6 +47,19 @@ pub(crate) fn objective(
     mu: f64,
     grad: Option<&mut Vec<c64>>,
 ) -> f64 {
+    objective_parts(mesh, space, frames, x, mu, grad).0
+}
+
+/// The objective, its ARAP part (bit for bit `objective(.., 0.0, ..)`: the
+/// same terms summed in the same order) and, if asked, its gradient in `x`.
+fn objective_parts(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    x: &[c64],
+    mu: f64,
+    grad: Option<&mut Vec<c64>>,
+) -> (f64, f64) {
     let uv = space.expand(x);
     let cw = space.cut().corner_wedge().as_slice();
     let want_grad = grad.is_some();
@@ -56,6 +69,7 @@ pub(crate) fn objective(
         Vec::new()
     };
     let mut total = 0.0;
+    let mut arap_total = 0.0;
     for f in mesh.face_ids() {
         let fr = &frames[f];
         let b = 3 * f.index();
@@ -73,7 +87,11 @@ pub(crate) fn objective(
         let det = alpha.norm_sqr() - beta.norm_sqr();
         let m = (DELTA - det).max(0.0);
         let a = fr.area;
-        total += a * (2.0 * ((na - 1.0).powi(2) + beta.norm_sqr()) + mu * m * m);
+        let arap = 2.0 * ((na - 1.0).powi(2) + beta.norm_sqr());
+        total += a * (arap + mu * m * m);
+        // `arap + 0.0 * m * m` is `arap` exactly (`m` is finite or the map is
+        // already non-finite), so this is the `mu = 0` objective's sum.
+        arap_total += a * (arap + 0.0 * m * m);
         if want_grad {
             // d/dalpha of 2 (|alpha| - 1)^2 and of mu m^2 with m = delta - |alpha|^2 + |beta|^2.
             let unit = if na > 0.0 { alpha / na } else { c64::new(0.0, 0.0) };
@@ -89,7 +107,7 @@ pub(crate) fn objective(
     if let Some(g) = grad {
         *g = space.project(&g_wedge);
     }
-    total
+    (total, arap_total)
 }
 
 /// The largest step `t` along `d` from `x` before a triangle with `det J > 0`
@@ -216,19 +234,30 @@ pub(crate) fn lbfgs(
         } else {
             1.0
         };
+        // The first trial usually passes: it is evaluated with its gradient
+        // (and ARAP part), which are then not recomputed.
         let mut accepted = None;
-        for _ in 0..40 {
+        for attempt in 0..40 {
             let trial: Vec<c64> = x.iter().zip(&d).map(|(xi, di)| xi + di * t).collect();
-            let v = objective(mesh, space, frames, &trial, mu, None);
+            let mut g_trial = Vec::new();
+            let (v, arap) = objective_parts(mesh, space, frames, &trial, mu, (attempt == 0).then_some(&mut g_trial));
             if v.is_finite() && v <= value + 1e-4 * t * slope {
-                accepted = Some((trial, v));
+                accepted = Some((trial, v, arap, (attempt == 0).then_some(g_trial)));
                 break;
             }
             t *= 0.5;
         }
-        let Some((trial, v)) = accepted else { break };
-        let mut g_new = Vec::new();
-        let _ = objective(mesh, space, frames, &trial, mu, Some(&mut g_new));
+        let Some((trial, v, arap, g_trial)) = accepted else {
+            break;
+        };
+        let g_new = match g_trial {
+            Some(g) => g,
+            None => {
+                let mut g = Vec::new();
+                let _ = objective(mesh, space, frames, &trial, mu, Some(&mut g));
+                g
+            }
+        };
         let s: Vec<c64> = trial.iter().zip(x.iter()).map(|(a, b)| a - b).collect();
         let y: Vec<c64> = g_new.iter().zip(&g).map(|(a, b)| a - b).collect();
         let sy = re_dot(&s, &y);
@@ -243,7 +272,7 @@ pub(crate) fn lbfgs(
         g = g_new;
         value = v;
         if let Some(h) = arap_history.as_deref_mut() {
-            h.push(objective(mesh, space, frames, x, 0.0, None));
+            h.push(arap);
         }
         if decrease < tolerance || (iterations % 5 == 0 && done(x)) {
             break;

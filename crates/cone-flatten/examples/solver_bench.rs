@@ -136,6 +136,9 @@ fn main() -> Result<(), String> {
         interior.iter().filter(|&&b| b).count()
     );
 
+    if args.iter().any(|a| a == "--columns") {
+        return columns_bench(&lap, &areas, &interior);
+    }
     // Components (union-find on faces): keep the largest-|K| vertex of each free.
     let mut parent: Vec<usize> = (0..n).collect();
     fn find(p: &mut [usize], mut x: usize) -> usize {
@@ -336,5 +339,54 @@ fn main() -> Result<(), String> {
         let phimax = naive.phis.iter().flatten().fold(0.0f64, |m, x| m.max(x.abs()));
         println!("max |phi_incremental - phi_naive| = {diff:.2e} (max |phi| {phimax:.2e})");
     }
+    Ok(())
+}
+
+/// `--columns`: energy-form columns of 256 spread interior vertices, batched
+/// against single sparse forward substitutions (same factorization), median
+/// of 5 alternating repetitions.
+fn columns_bench(lap: &SparseColMat<usize, f64>, areas: &[f64], interior: &[bool]) -> Result<(), String> {
+    use cone_flatten::solver::EnergyForm;
+    let n = areas.len();
+    let mut constrained = interior.to_vec();
+    if let Some(last) = (0..n).rev().find(|&i| constrained[i]) {
+        if interior.iter().all(|&b| b) {
+            constrained[last] = false;
+        }
+    }
+    let t = Instant::now();
+    let mut form = EnergyForm::new(lap, areas, &constrained).map_err(|e| e.to_string())?;
+    println!(
+        "energy form (KKT construction + factorization): {:.1} ms",
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    let vs: Vec<usize> = (0..n)
+        .filter(|&i| constrained[i])
+        .step_by((n / 256).max(1))
+        .take(256)
+        .collect();
+    let (mut tb, mut ts) = (Vec::new(), Vec::new());
+    for _ in 0..5 {
+        let t = Instant::now();
+        let batch = form.columns(&vs);
+        tb.push(t.elapsed().as_secs_f64());
+        let t = Instant::now();
+        let single: Vec<_> = vs.iter().map(|&v| form.column(v)).collect();
+        ts.push(t.elapsed().as_secs_f64());
+        let same = batch
+            .iter()
+            .zip(&single)
+            .all(|(a, b)| form.norm2(a).to_bits() == form.norm2(b).to_bits());
+        if !same {
+            return Err("batched columns differ from single ones".into());
+        }
+    }
+    println!(
+        "{} columns: batched median {:.1} ms, single median {:.1} ms (ratio {:.2})",
+        vs.len(),
+        median(&mut tb) * 1e3,
+        median(&mut ts) * 1e3,
+        median(&mut ts) / median(&mut tb)
+    );
     Ok(())
 }

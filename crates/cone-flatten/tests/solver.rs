@@ -583,3 +583,45 @@ fn free_rhs_matches_the_constrained_solver() {
         }
     }
 }
+
+/// The batched forward substitution (register tiles, column panels and
+/// blocks, groups of 4 right-hand sides) gives every entry of every column
+/// bit for bit as the scalar single substitution, on meshes large enough for
+/// supernodes wider than a panel and taller than a tile, with batches of 32
+/// and a shorter remainder batch (groups of 4, 3, 2 and 1).
+#[test]
+fn batched_columns_equal_single_columns_entry_for_entry() {
+    use cone_flatten::solver::EnergyForm;
+    for (name, m) in [
+        ("icosphere5", incflat_testkit::icosphere(5)),
+        ("disk", incflat_testkit::disk(40, 80)),
+    ] {
+        let s = setup(&m);
+        let n = s.areas.len();
+        let mut c = s.interior.clone();
+        if c.iter().all(|&b| b) {
+            c[n - 1] = false;
+        }
+        let mut form = EnergyForm::new(&s.lap, &s.areas, &c).unwrap();
+        let interior: Vec<usize> = (0..n).filter(|&i| c[i]).collect();
+        for count in [32 + 7, 32 + 6, 32 + 5, 32 + 4, 3] {
+            let vs: Vec<usize> = interior
+                .iter()
+                .copied()
+                .step_by(interior.len() / count)
+                .take(count)
+                .collect();
+            let batch = form.columns(&vs);
+            let mut longest = 0;
+            for (&v, col) in vs.iter().zip(&batch) {
+                let single = form.column(v);
+                let a: Vec<(u32, u64)> = col.entries().map(|(q, x)| (q, x.to_bits())).collect();
+                let b: Vec<(u32, u64)> = single.entries().map(|(q, x)| (q, x.to_bits())).collect();
+                assert_eq!(a, b, "{name}: column {v} of a batch of {}", vs.len());
+                longest = longest.max(col.nnz());
+            }
+            // Paths through wide supernodes: hundreds of entries per column.
+            assert!(longest > 300, "{name}: longest column {longest}");
+        }
+    }
+}

@@ -51,6 +51,11 @@ impl Column {
     pub fn nnz(&self) -> usize {
         self.idx.len()
     }
+
+    /// The stored nonzeros: (position in the factor's order, value).
+    pub fn entries(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
+        self.idx.iter().copied().zip(self.val.iter().copied())
+    }
 }
 
 /// Scratch of one sparse forward substitution (all zeros / `false` between uses).

@@ -42,6 +42,19 @@ pub(super) struct BatchScratch {
     reached: Vec<usize>,
     x: Vec<f64>,
     tmp: Vec<f64>,
+    /// Per supernode: the last batch-local right-hand side whose path was
+    /// walked through it, plus one (0: none); all 0 between uses.
+    last: Vec<u32>,
+    /// Per reached supernode (by its position in `reached`): the right-hand
+    /// sides whose paths pass it, `act[act_ptr[t]..act_ptr[t + 1]]`, ascending.
+    act_ptr: Vec<usize>,
+    act: Vec<u32>,
+    /// Position of each reached supernode in `reached`.
+    pos: Vec<usize>,
+    /// Offsets of one supernode's right-hand sides in `x`, and the packing
+    /// buffer of its kernels.
+    xo: Vec<usize>,
+    pack: Vec<f64>,
 }
 
 impl BatchScratch {
@@ -51,9 +64,20 @@ impl BatchScratch {
             reached: Vec::new(),
             x: Vec::new(),
             tmp: Vec::new(),
+            last: vec![0; n_super],
+            act_ptr: Vec::new(),
+            act: Vec::new(),
+            pos: vec![0; n_super],
+            xo: Vec::new(),
+            pack: Vec::new(),
         }
     }
 }
+
+/// Rows of one register tile of the batched forward substitution.
+const MR: usize = 8;
+/// Width of the column panels of its triangular part.
+const PANEL: usize = 16;
 
 impl Supernodes {
     fn n_super(&self) -> usize {
@@ -443,7 +467,48 @@ impl KktFactor {
                 sc.x[r * rows + q] += v;
             }
         }
-        for &s in &sc.reached {
+        // Which right-hand sides pass each reached supernode (ascending).
+        for (t, &s) in sc.reached.iter().enumerate() {
+            sc.pos[s] = t;
+        }
+        sc.act_ptr.clear();
+        sc.act_ptr.resize(sc.reached.len() + 1, 0);
+        for pass in 0..2 {
+            for (r, b) in rhs.iter().enumerate() {
+                let tag = r as u32 + 1;
+                for &(o, _) in b.iter() {
+                    let mut s = sn.col_to_sn[self.inv[o]];
+                    while s != usize::MAX && sc.last[s] != tag {
+                        sc.last[s] = tag;
+                        let t = sc.pos[s];
+                        if pass == 0 {
+                            sc.act_ptr[t + 1] += 1;
+                        } else {
+                            sc.act[sc.act_ptr[t]] = r as u32;
+                            sc.act_ptr[t] += 1;
+                        }
+                        s = sn.parent[s];
+                    }
+                }
+            }
+            for &s in &sc.reached {
+                sc.last[s] = 0;
+            }
+            if pass == 0 {
+                for t in 0..sc.reached.len() {
+                    sc.act_ptr[t + 1] += sc.act_ptr[t];
+                }
+                sc.act.clear();
+                sc.act.resize(sc.act_ptr[sc.reached.len()], 0);
+            } else {
+                // The fill advanced every start to the next one's: shift back.
+                for t in (1..=sc.reached.len()).rev() {
+                    sc.act_ptr[t] = sc.act_ptr[t - 1];
+                }
+                sc.act_ptr[0] = 0;
+            }
+        }
+        for (t, &s) in sc.reached.iter().enumerate() {
             let b = sn.begin[s];
             let c = sn.begin[s + 1] - b;
             let o = sc.off[s];
@@ -451,29 +516,24 @@ impl KktFactor {
             let nrows = c + pat.len();
             let blk = &self.factor[sn.val_ptr[s]..sn.val_ptr[s + 1]];
             let pl = pat.len();
+            let act = &sc.act[sc.act_ptr[t]..sc.act_ptr[t + 1]];
             sc.tmp.clear();
-            sc.tmp.resize(pl * k, 0.0);
-            for jj in 0..c {
-                let col = &blk[jj * nrows..(jj + 1) * nrows];
-                // The factor column stays in cache across the right-hand sides.
-                for r in 0..k {
-                    let x = &mut sc.x[r * rows + o..r * rows + o + c];
-                    let xj = x[jj];
-                    if xj == 0.0 {
-                        continue;
-                    }
-                    for (xi, &l) in x[jj + 1..].iter_mut().zip(&col[jj + 1..c]) {
-                        *xi -= l * xj;
-                    }
-                    for (ti, &l) in sc.tmp[r * pl..(r + 1) * pl].iter_mut().zip(&col[c..]) {
-                        *ti += l * xj;
-                    }
-                }
-            }
+            sc.tmp.resize(pl * act.len(), 0.0);
+            sc.xo.clear();
+            sc.xo.extend(act.iter().map(|&r| r as usize * rows + o));
+            pulp::Arch::new().dispatch(SupernodeForward {
+                blk,
+                ld: nrows,
+                c,
+                x: &mut sc.x,
+                xo: &sc.xo,
+                tmp: &mut sc.tmp,
+                pack: &mut sc.pack,
+            });
             for (pi, &q) in pat.iter().enumerate() {
                 let d = compact(&sc.off, q);
-                for r in 0..k {
-                    sc.x[r * rows + d] -= sc.tmp[r * pl + pi];
+                for (a, &r) in act.iter().enumerate() {
+                    sc.x[r as usize * rows + d] -= sc.tmp[a * pl + pi];
                 }
             }
         }
@@ -596,5 +656,245 @@ impl KktFactor {
     /// Number of supernodes.
     pub(super) fn n_super(&self) -> usize {
         self.sn.n_super()
+    }
+}
+
+/// One supernode's forward substitution for the right-hand sides at the
+/// given offsets of `x` ([`forward_batch`]), as a [`pulp::WithSimd`] so that
+/// the kernels are compiled for the CPU's vector units (AVX2 where present).
+/// Multiplications and additions stay separate (no fused multiply-add), so
+/// the results do not depend on the CPU.
+struct SupernodeForward<'a> {
+    blk: &'a [f64],
+    ld: usize,
+    c: usize,
+    x: &'a mut [f64],
+    xo: &'a [usize],
+    tmp: &'a mut [f64],
+    pack: &'a mut Vec<f64>,
+}
+
+impl pulp::WithSimd for SupernodeForward<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        forward_batch(self.blk, self.ld, self.c, self.x, self.xo, self.tmp, self.pack);
+    }
+}
+
+/// `acc[r][i] (-|+)= a[row0 + i, p0 + t] * bp[t * NR + r]` for every `t`, one
+/// multiplication and one addition per term in increasing `t` (exactly the
+/// scalar loop's operations). `a` is column-major with leading dimension
+/// `ld`; `bp` holds the right-hand sides' entries `p0..` packed by column.
+#[inline(always)]
+fn tile<const NR: usize, const SUB: bool>(
+    a: &[f64],
+    ld: usize,
+    row0: usize,
+    p0: usize,
+    bp: &[f64],
+    acc: &mut [[f64; MR]; NR],
+) {
+    let a = &a[p0 * ld + row0..];
+    for (t, b) in bp.chunks_exact(NR).enumerate() {
+        let col = &a[t * ld..t * ld + MR];
+        for r in 0..NR {
+            let xv = b[r];
+            for i in 0..MR {
+                if SUB {
+                    acc[r][i] -= col[i] * xv;
+                } else {
+                    acc[r][i] += col[i] * xv;
+                }
+            }
+        }
+    }
+}
+
+/// Packs `x[g[r] + jj]` for `jj` in `p0..p1` as `out[(jj - p0) * NR + r]`.
+#[inline(always)]
+fn pack<const NR: usize>(x: &[f64], g: &[usize; NR], p0: usize, p1: usize, out: &mut [f64]) {
+    for (t, o) in out.chunks_exact_mut(NR).take(p1 - p0).enumerate() {
+        for r in 0..NR {
+            o[r] = x[g[r] + p0 + t];
+        }
+    }
+}
+
+/// The right-hand sides of `xo` in groups of 4 (the last one shorter).
+enum Group {
+    G4([usize; 4]),
+    G3([usize; 3]),
+    G2([usize; 2]),
+    G1([usize; 1]),
+}
+
+fn groups(xo: &[usize]) -> Vec<Group> {
+    xo.chunks(4)
+        .filter_map(|ch| match *ch {
+            [a, b, c, d] => Some(Group::G4([a, b, c, d])),
+            [a, b, c] => Some(Group::G3([a, b, c])),
+            [a, b] => Some(Group::G2([a, b])),
+            [a] => Some(Group::G1([a])),
+            _ => None,
+        })
+        .collect()
+}
+
+/// Packs every group's entries `p0..p1` into `buf` (group `q` at `q * 4 * (p1 - p0)`).
+#[inline(always)]
+fn pack_groups(gs: &[Group], x: &[f64], p0: usize, p1: usize, buf: &mut [f64]) {
+    let w = 4 * (p1 - p0);
+    for (q, grp) in gs.iter().enumerate() {
+        let out = &mut buf[q * w..(q + 1) * w];
+        match grp {
+            Group::G4(g) => pack::<4>(x, g, p0, p1, out),
+            Group::G3(g) => pack::<3>(x, g, p0, p1, out),
+            Group::G2(g) => pack::<2>(x, g, p0, p1, out),
+            Group::G1(g) => pack::<1>(x, g, p0, p1, out),
+        }
+    }
+}
+
+/// One register tile of `x`'s rows `i0..i0 + MR` for the group `g`: loaded,
+/// updated by the packed panel `bp` (columns `p0..`), stored.
+#[inline(always)]
+fn tri_tile<const NR: usize>(blk: &[f64], ld: usize, i0: usize, p0: usize, x: &mut [f64], g: &[usize; NR], bp: &[f64]) {
+    let mut acc = [[0.0; MR]; NR];
+    for r in 0..NR {
+        acc[r].copy_from_slice(&x[g[r] + i0..g[r] + i0 + MR]);
+    }
+    tile::<NR, true>(blk, ld, i0, p0, bp, &mut acc);
+    for r in 0..NR {
+        x[g[r] + i0..g[r] + i0 + MR].copy_from_slice(&acc[r]);
+    }
+}
+
+/// One register tile of the pattern rows `i0..i0 + MR` (partial sums in
+/// `tmp`, right-hand sides `base..base + NR`), over the packed columns `bp`
+/// starting at `k0`.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn pat_tile<const NR: usize>(
+    blk: &[f64],
+    ld: usize,
+    c: usize,
+    i0: usize,
+    k0: usize,
+    bp: &[f64],
+    tmp: &mut [f64],
+    base: usize,
+) {
+    let pl = ld - c;
+    let mut acc = [[0.0; MR]; NR];
+    for r in 0..NR {
+        let t = (base + r) * pl + i0;
+        acc[r].copy_from_slice(&tmp[t..t + MR]);
+    }
+    tile::<NR, false>(blk, ld, c + i0, k0, bp, &mut acc);
+    for r in 0..NR {
+        let t = (base + r) * pl + i0;
+        tmp[t..t + MR].copy_from_slice(&acc[r]);
+    }
+}
+
+/// Column-block width of the pattern rows' products (their partial sums are
+/// kept in `tmp` between blocks, which changes no operation).
+const KBLOCK: usize = 256;
+
+/// One supernode's forward substitution for the right-hand sides at the
+/// offsets `xo` of `x` (each `c` long): the unit lower triangle in place, then
+/// `tmp[r * pl + i] = sum_jj L[c + i, jj] x_r[jj]` for the `pl` pattern rows.
+/// Per entry, the operations of [`KktFactor::forward_supernode`] in the same
+/// order (terms with `x_jj = 0` are exact zeros there and are skipped), so the
+/// results are bit for bit the scalar ones. The right-hand sides' entries are
+/// packed per column panel, and each tile of the factor is read once per
+/// batch (GEMM-style blocking).
+#[inline(always)]
+fn forward_batch(blk: &[f64], ld: usize, c: usize, x: &mut [f64], xo: &[usize], tmp: &mut [f64], buf: &mut Vec<f64>) {
+    let pl = ld - c;
+    let gs = groups(xo);
+    // Triangle, by column panels: the panel's own triangle by the scalar loop,
+    // the rows below it by register tiles.
+    let mut p0 = 0;
+    while p0 < c {
+        let p1 = (p0 + PANEL).min(c);
+        for &xr in xo {
+            for jj in p0..p1 {
+                let xj = x[xr + jj];
+                if xj == 0.0 {
+                    continue;
+                }
+                let col = &blk[jj * ld..jj * ld + c];
+                for i in jj + 1..p1 {
+                    x[xr + i] -= col[i] * xj;
+                }
+            }
+        }
+        if p1 + MR <= c {
+            let w = 4 * (p1 - p0);
+            buf.clear();
+            buf.resize(w * gs.len(), 0.0);
+            pack_groups(&gs, x, p0, p1, buf);
+            let mut i0 = p1;
+            while i0 + MR <= c {
+                for (q, grp) in gs.iter().enumerate() {
+                    match grp {
+                        Group::G4(g) => tri_tile::<4>(blk, ld, i0, p0, x, g, &buf[q * w..q * w + 4 * (p1 - p0)]),
+                        Group::G3(g) => tri_tile::<3>(blk, ld, i0, p0, x, g, &buf[q * w..q * w + 3 * (p1 - p0)]),
+                        Group::G2(g) => tri_tile::<2>(blk, ld, i0, p0, x, g, &buf[q * w..q * w + 2 * (p1 - p0)]),
+                        Group::G1(g) => tri_tile::<1>(blk, ld, i0, p0, x, g, &buf[q * w..q * w + (p1 - p0)]),
+                    }
+                }
+                i0 += MR;
+            }
+        }
+        let i0 = if p1 + MR <= c { p1 + (c - p1) / MR * MR } else { p1 };
+        for &xr in xo {
+            for i in i0..c {
+                let mut v = x[xr + i];
+                for jj in p0..p1 {
+                    v -= blk[jj * ld + i] * x[xr + jj];
+                }
+                x[xr + i] = v;
+            }
+        }
+        p0 = p1;
+    }
+    // Pattern rows, by column blocks.
+    let mut k0 = 0;
+    while k0 < c {
+        let k1 = (k0 + KBLOCK).min(c);
+        let full = pl / MR * MR;
+        if full > 0 {
+            let w = 4 * (k1 - k0);
+            buf.clear();
+            buf.resize(w * gs.len(), 0.0);
+            pack_groups(&gs, x, k0, k1, buf);
+            let mut i0 = 0;
+            while i0 < full {
+                for (q, grp) in gs.iter().enumerate() {
+                    let base = 4 * q;
+                    let n = k1 - k0;
+                    match grp {
+                        Group::G4(_) => pat_tile::<4>(blk, ld, c, i0, k0, &buf[q * w..q * w + 4 * n], tmp, base),
+                        Group::G3(_) => pat_tile::<3>(blk, ld, c, i0, k0, &buf[q * w..q * w + 3 * n], tmp, base),
+                        Group::G2(_) => pat_tile::<2>(blk, ld, c, i0, k0, &buf[q * w..q * w + 2 * n], tmp, base),
+                        Group::G1(_) => pat_tile::<1>(blk, ld, c, i0, k0, &buf[q * w..q * w + n], tmp, base),
+                    }
+                }
+                i0 += MR;
+            }
+        }
+        for (r, &xr) in xo.iter().enumerate() {
+            for i in full..pl {
+                let mut v = tmp[r * pl + i];
+                for jj in k0..k1 {
+                    v += blk[jj * ld + c + i] * x[xr + jj];
+                }
+                tmp[r * pl + i] = v;
+            }
+        }
+        k0 = k1;
     }
 }

@@ -34,6 +34,8 @@ pub(super) struct Incremental {
     mark: Vec<bool>,
     reached: Vec<usize>,
     batch: BatchScratch,
+    /// Compact positions for [`Incremental::gram_against_border`] (`u32::MAX` between uses).
+    batch_pos: Vec<u32>,
     row_buf: Vec<(usize, f64)>,
     /// Weighted border flops spent since the last factorization (ski-rental policy).
     spent: f64,
@@ -56,10 +58,13 @@ pub(super) struct UpdateReport {
 /// dependent on the base ones under the base factorization's accuracy).
 const CANCEL_TOL: f64 = 1e-8;
 
-/// Cost of one border flop (sparse gathers and scatters, scalar code) in
-/// units of one flop of faer's supernodal factorization (dense SIMD
-/// kernels). Measured on fandisk / elephant: 7 to 25.
-const BORDER_FLOP_WEIGHT: f64 = 16.0;
+/// Cost of one border flop (sparse gathers and scatters, small dense
+/// kernels) in units of one flop of faer's supernodal factorization (dense
+/// SIMD kernels). Measured on kitten (53K vertices) with the batched kernels
+/// of the border rows: weights 16, 8, 4 and 2 gave 17, 14, 11 and 9
+/// factorizations and flattening times in the ratio 1.34 : 1.14 : 1 : 1.15
+/// (medians of two alternating runs); 4 is the cheapest.
+const BORDER_FLOP_WEIGHT: f64 = 4.0;
 
 /// New border rows per batched forward substitution.
 const BATCH: usize = 32;
@@ -81,6 +86,7 @@ impl Incremental {
             mark: vec![false; ns],
             reached: Vec::new(),
             batch: BatchScratch::new(ns),
+            batch_pos: vec![u32::MAX; dim],
             row_buf: Vec::new(),
             spent: 0.0,
         })
@@ -160,21 +166,22 @@ impl Incremental {
                 p.bhat_row(i, &mut self.row_buf);
                 rows.push(self.row_buf.clone());
             }
-            let mut zs = Vec::with_capacity(new.len());
-            for chunk in rows.chunks(BATCH) {
+            'batches: for (vs, chunk) in new.chunks(BATCH).zip(rows.chunks(BATCH)) {
                 let refs: Vec<&[(usize, f64)]> = chunk.iter().map(|r| &r[..]).collect();
-                zs.extend(self.factor.sparse_forward_batch(&refs, &mut self.batch));
-            }
-            for ((&i, row), (z_idx, z_val)) in new.iter().zip(&rows).zip(zs) {
-                let flops = self.factor.forward_flops(row, &mut self.mark, &mut self.reached);
-                match self.add_row(p, i, z_idx, z_val, flops) {
-                    Some(f) => {
-                        rep.update_flops += f;
-                        rep.added += 1;
-                    }
-                    None => {
-                        reason = Some(RefactorReason::Cancellation);
-                        break;
+                let zs = self.factor.sparse_forward_batch(&refs, &mut self.batch);
+                let g_old = self.gram_against_border(&zs);
+                let k = zs.len();
+                for (r, ((&i, row), (z_idx, z_val))) in vs.iter().zip(chunk).zip(zs).enumerate() {
+                    let flops = self.factor.forward_flops(row, &mut self.mark, &mut self.reached);
+                    match self.add_row(p, i, z_idx, z_val, flops, &g_old, r, k) {
+                        Some(f) => {
+                            rep.update_flops += f;
+                            rep.added += 1;
+                        }
+                        None => {
+                            reason = Some(RefactorReason::Cancellation);
+                            break 'batches;
+                        }
                     }
                 }
             }
@@ -217,7 +224,23 @@ impl Incremental {
     /// Adds vertex `i` to the border given `z = Lf^{-1} P^T bhat_i` (and the
     /// flops of its forward substitution); `None` if its Schur pivot is lost
     /// to cancellation.
-    fn add_row(&mut self, p: &Problem, i: usize, z_idx: Vec<u32>, z_val: Vec<f64>, mut flops: f64) -> Option<f64> {
+    ///
+    /// `g_old[j * k + r]` (from [`Incremental::gram_against_border`]) holds
+    /// this row's entries of `G` against the first `g_old.len() / k` border
+    /// rows, `r` being its place in a batch of `k`; the entries against the
+    /// rows added since are computed here.
+    #[allow(clippy::too_many_arguments)]
+    fn add_row(
+        &mut self,
+        p: &Problem,
+        i: usize,
+        z_idx: Vec<u32>,
+        z_val: Vec<f64>,
+        mut flops: f64,
+        g_old: &[f64],
+        r: usize,
+        k: usize,
+    ) -> Option<f64> {
         let diag = self.factor.diag();
         let mut gjj = 0.0;
         let mut gabs = 0.0;
@@ -229,13 +252,18 @@ impl Incremental {
             gabs += (z * w).abs();
         }
         let nb = self.border.len();
+        let n_old = g_old.len() / k.max(1);
         let mut g = Vec::with_capacity(nb);
-        for row in &self.border {
-            let mut acc = 0.0;
-            for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
-                acc += z * self.work[q as usize];
+        for (j, row) in self.border.iter().enumerate() {
+            if j < n_old {
+                g.push(g_old[j * k + r]);
+            } else {
+                let mut acc = 0.0;
+                for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
+                    acc += z * self.work[q as usize];
+                }
+                g.push(acc);
             }
-            g.push(acc);
             flops += row.z_idx.len() as f64;
         }
         for &q in &z_idx {
@@ -270,6 +298,55 @@ impl Incremental {
         });
         self.cur_c[i] = true;
         Some(flops)
+    }
+
+    /// The entries of `G` between a batch of new rows `zs` (`k` of them) and
+    /// every current border row: `out[j * k + r] = sum_q z_j[q] z_r[q] / D_qq`,
+    /// summed in the order of `z_j`'s entries, as [`Incremental::add_row`]'s
+    /// scalar loop does (so bit for bit its values). Each border entry is
+    /// looked up once for the whole batch, and its `k` products are one
+    /// contiguous row of a batch-major table.
+    fn gram_against_border(&mut self, zs: &[(Vec<u32>, Vec<f64>)]) -> Vec<f64> {
+        let k = zs.len();
+        let nb = self.border.len();
+        let mut out = vec![0.0; nb * k];
+        if nb == 0 || k == 0 {
+            return out;
+        }
+        let diag = self.factor.diag();
+        // Compact positions of the union of the batch's entries.
+        let pos = &mut self.batch_pos;
+        let mut union: Vec<u32> = Vec::new();
+        for (idx, _) in zs {
+            for &q in idx {
+                if pos[q as usize] == u32::MAX {
+                    pos[q as usize] = union.len() as u32;
+                    union.push(q);
+                }
+            }
+        }
+        let mut table = vec![0.0; union.len() * k];
+        for (r, (idx, val)) in zs.iter().enumerate() {
+            for (&q, &z) in idx.iter().zip(val) {
+                table[pos[q as usize] as usize * k + r] = z / diag[q as usize];
+            }
+        }
+        for (j, row) in self.border.iter().enumerate() {
+            let acc = &mut out[j * k..(j + 1) * k];
+            for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
+                let t = pos[q as usize];
+                if t != u32::MAX {
+                    let w = &table[t as usize * k..(t as usize + 1) * k];
+                    for (a, &wv) in acc.iter_mut().zip(w) {
+                        *a += z * wv;
+                    }
+                }
+            }
+        }
+        for &q in &union {
+            pos[q as usize] = u32::MAX;
+        }
+        out
     }
 
     /// Solves `G y = b` in place with the dense Cholesky factor.
