@@ -950,6 +950,16 @@ class Bench:
                     res["error"] = (f"run {i + 1}: " if i else "") + r["error"]
                     return res
             res["runs"].append(stages)
+            # Machine-speed reference: the flattening's numeric KKT factorizations
+            # (faer's supernodal LDL^T of one fixed matrix per mesh, same flops in
+            # every run and with every change of ours that keeps the pattern).
+            try:
+                st = json.loads((d / "candidates.stats.json").read_text())
+                res.setdefault("t_factor", []).extend(
+                    s["t_factor"] for s in st.get("steps", [])
+                    if s.get("refactored") in ("Initial", "BorderCap", "CostModel", "NotSuperset", "Cancellation"))
+            except (OSError, ValueError, KeyError, TypeError):
+                pass
         totals = [sum(s["wall"] for s in run) for run in res["runs"]]
         res.update({"ok": True, "total": median(totals), "min": min(totals), "max": max(totals),
                     "rss_kb": max((s["rss_kb"] or 0 for run in res["runs"] for s in run), default=None) or None,
@@ -1592,6 +1602,14 @@ class Bench:
                               "✓" if r["wall"] <= ARAP_ALONE["target"] else "✗"]
             L.append("| " + " | ".join(str(c) for c in row) + " |")
         L.append("")
+        ref = (self.timed.get("kitten") or {}).get("t_factor") or []
+        if ref:
+            L.append(f"Machine-speed reference (this host varies by up to 2x within a day): the median numeric "
+                     f"factorization of kitten's flattening KKT matrix (faer's supernodal LDL^T, dimension 106246, "
+                     f"4.56e9 flops; {len(ref)} factorizations over the runs above) took **{fmt_t(median(ref))} s** "
+                     f"(min {fmt_t(min(ref))} s). In the quiet run of 2026-12-18 03:35, in which kitten's whole "
+                     f"pipeline took 12.6 s, it took about 0.30 s.")
+            L.append("")
         return L
 
     def pipeline_misses(self) -> list[str]:

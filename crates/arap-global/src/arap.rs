@@ -416,8 +416,7 @@ struct System {
 
 impl System {
     fn new(n: usize, trip: &[Triplet<usize, usize, c64>]) -> Result<Self, ArapError> {
-        let a = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, trip)
-            .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
+        let a = csc_from_triplets(n, trip)?;
         let llt = a
             .sp_cholesky(Side::Lower)
             .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
@@ -429,6 +428,70 @@ impl System {
         self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mat_mut());
         (0..self.n).map(|i| x[i]).collect()
     }
+}
+
+/// The `n x n` matrix of the triplets, duplicates summed in input order.
+///
+/// A counting sort by column (stable), then a stable sort by row within
+/// each column: the sum order depends only on the triplets' order, and
+/// this is several times faster than faer's general `try_new_from_triplets`
+/// on the million triplets of a 100K-face mesh (most columns hold a few dozen).
+fn csc_from_triplets(n: usize, trip: &[Triplet<usize, usize, c64>]) -> Result<SparseColMat<usize, c64>, ArapError> {
+    let mut col_ptr = vec![0usize; n + 1];
+    for t in trip {
+        if t.row >= n || t.col >= n {
+            return Err(ArapError::Factorization(format!(
+                "entry ({}, {}) outside the {n} x {n} matrix",
+                t.row, t.col
+            )));
+        }
+        col_ptr[t.col + 1] += 1;
+    }
+    for j in 0..n {
+        col_ptr[j + 1] += col_ptr[j];
+    }
+    let mut next = col_ptr.clone();
+    let mut order = vec![0u32; trip.len()];
+    for (k, t) in trip.iter().enumerate() {
+        order[next[t.col]] = k as u32;
+        next[t.col] += 1;
+    }
+    let mut out_ptr = Vec::with_capacity(n + 1);
+    let mut rows = Vec::with_capacity(trip.len() / 2);
+    let mut vals = Vec::with_capacity(trip.len() / 2);
+    out_ptr.push(0usize);
+    for j in 0..n {
+        let seg = &mut order[col_ptr[j]..col_ptr[j + 1]];
+        // Stable sort by row: insertion sort for the short columns of vertex
+        // unknowns, merge sort for the long ones of translation unknowns.
+        if seg.len() > 32 {
+            seg.sort_by_key(|&k| trip[k as usize].row);
+        }
+        for a in 1..seg.len() {
+            let k = seg[a];
+            let r = trip[k as usize].row;
+            let mut b = a;
+            while b > 0 && trip[seg[b - 1] as usize].row > r {
+                seg[b] = seg[b - 1];
+                b -= 1;
+            }
+            seg[b] = k;
+        }
+        let start = rows.len();
+        for &k in seg.iter() {
+            let t = &trip[k as usize];
+            if rows.len() > start && rows[rows.len() - 1] == t.row {
+                let last = vals.len() - 1;
+                vals[last] += t.val;
+            } else {
+                rows.push(t.row);
+                vals.push(t.val);
+            }
+        }
+        out_ptr.push(rows.len());
+    }
+    let sym = faer::sparse::SymbolicSparseColMat::new_checked(n, n, out_ptr, None, rows);
+    Ok(SparseColMat::new(sym, vals))
 }
 
 /// Adds `w conj(q) q^T` (upper and lower) to the triplets, for `q` the reduced
@@ -974,6 +1037,33 @@ pub fn layout_components(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &mut [c
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+
+    /// The direct assembly gives faer's matrix: same pattern, duplicates
+    /// summed (in input order, which for these exactly representable values
+    /// makes every entry equal), including a long column (more than 32
+    /// entries, the merge-sort path); an entry outside the matrix is an error.
+    #[test]
+    fn csc_from_triplets_matches_faer() {
+        let n = 40;
+        let mut trip = Vec::new();
+        let mut seed = 99u64;
+        for k in 0..600usize {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let (i, j) = (
+                (seed >> 20) as usize % n,
+                if k % 3 == 0 { 7 } else { (seed >> 40) as usize % n },
+            );
+            trip.push(Triplet::new(i, j, c64::new((k % 7) as f64 - 3.0, (k % 5) as f64 * 0.5)));
+        }
+        let ours = csc_from_triplets(n, &trip).unwrap();
+        let theirs = SparseColMat::<usize, c64>::try_new_from_triplets(n, n, &trip).unwrap();
+        assert!(ours.col_ptr()[8] - ours.col_ptr()[7] > 32);
+        assert_eq!(ours.col_ptr(), theirs.col_ptr());
+        assert_eq!(ours.row_idx(), theirs.row_idx());
+        assert_eq!(ours.val(), theirs.val());
+        let bad = [Triplet::new(0, n, c64::new(1.0, 0.0))];
+        assert!(matches!(csc_from_triplets(n, &bad), Err(ArapError::Factorization(_))));
+    }
 
     /// A failed factorization names the block (component) that fails alone.
     #[test]
