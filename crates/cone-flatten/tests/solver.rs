@@ -588,7 +588,8 @@ fn free_rhs_matches_the_constrained_solver() {
 /// blocks, groups of 4 right-hand sides) gives every entry of every column
 /// bit for bit as the scalar single substitution, on meshes large enough for
 /// supernodes wider than a panel and taller than a tile, with batches of 32
-/// and a shorter remainder batch (groups of 4, 3, 2 and 1).
+/// and a shorter remainder batch (groups of 4, 3, 2 and 1); and the blocked
+/// Gram matrix of those columns is their pairwise products bit for bit.
 #[test]
 fn batched_columns_equal_single_columns_entry_for_entry() {
     use cone_flatten::solver::EnergyForm;
@@ -622,6 +623,20 @@ fn batched_columns_equal_single_columns_entry_for_entry() {
             }
             // Paths through wide supernodes: hundreds of entries per column.
             assert!(longest > 300, "{name}: longest column {longest}");
+            // The blocked Gram matrix is the pairwise products bit for bit
+            // (`<c_a, c_b>` for a >= b, mirrored).
+            let h = form.gram(&batch);
+            let m = batch.len();
+            for a in 0..m {
+                for b in 0..=a {
+                    assert_eq!(
+                        h[a * m + b].to_bits(),
+                        form.cross(&batch[a], &batch[b]).to_bits(),
+                        "{name}: gram ({a}, {b}) of {m}"
+                    );
+                    assert_eq!(h[a * m + b].to_bits(), h[b * m + a].to_bits());
+                }
+            }
         }
     }
 }

@@ -212,29 +212,61 @@ impl EnergyForm {
         acc
     }
 
-    /// The Gram matrix `H_ab = <c_a, c_b>` of `cols` (row-major, symmetric):
-    /// each column in turn is scattered weighted into a dense vector and the
-    /// others are gathered against it (`O(m^2 nnz)` without merging).
+    /// The Gram matrix `H_ab = <c_a, c_b>` of `cols` (row-major, symmetric).
+    /// Each entry is `sum_q (W_q c_a[q]) c_b[q]` over `c_b`'s entries in order
+    /// (bit for bit [`EnergyForm::cross`]). Blocks of [`BATCH`] columns `a`
+    /// are tabulated weighted, batch-major on the union of their entries, so
+    /// each entry of every `c_b` is looked up once per block and its products
+    /// with the block's columns are one contiguous row (`O(m^2 nnz)` flops,
+    /// `O(m nnz)` lookups per block).
     pub fn gram(&mut self, cols: &[Column]) -> Vec<f64> {
         let m = cols.len();
         let mut h = vec![0.0; m * m];
-        let dense = &mut self.scratch.work;
-        for a in 0..m {
-            for (&q, &x) in cols[a].idx.iter().zip(&cols[a].val) {
-                dense[q as usize] = self.weight[q as usize] * x;
+        // Compact positions of the block's union (usize::MAX elsewhere).
+        let mut pos = vec![usize::MAX; self.factor.dim];
+        let mut union: Vec<u32> = Vec::new();
+        let mut table: Vec<f64> = Vec::new();
+        let mut acc: Vec<f64> = Vec::new();
+        for a0 in (0..m).step_by(BATCH) {
+            let a1 = (a0 + BATCH).min(m);
+            let k = a1 - a0;
+            union.clear();
+            for col in &cols[a0..a1] {
+                for &q in &col.idx {
+                    if pos[q as usize] == usize::MAX {
+                        pos[q as usize] = union.len();
+                        union.push(q);
+                    }
+                }
             }
-            for b in 0..=a {
-                let acc: f64 = cols[b]
-                    .idx
-                    .iter()
-                    .zip(&cols[b].val)
-                    .map(|(&q, &x)| dense[q as usize] * x)
-                    .sum();
-                h[a * m + b] = acc;
-                h[b * m + a] = acc;
+            table.clear();
+            table.resize(union.len() * k, 0.0);
+            for (r, col) in cols[a0..a1].iter().enumerate() {
+                for (&q, &x) in col.idx.iter().zip(&col.val) {
+                    table[pos[q as usize] * k + r] = self.weight[q as usize] * x;
+                }
             }
-            for &q in &cols[a].idx {
-                dense[q as usize] = 0.0;
+            for (b, cb) in cols[..a1].iter().enumerate() {
+                // Only a >= b is needed: the block's columns from max(a0, b) on.
+                let lo = b.max(a0) - a0;
+                acc.clear();
+                acc.resize(k - lo, -0.0);
+                for (&q, &x) in cb.idx.iter().zip(&cb.val) {
+                    let t = pos[q as usize];
+                    if t != usize::MAX {
+                        for (s, &w) in acc.iter_mut().zip(&table[t * k + lo..(t + 1) * k]) {
+                            *s += w * x;
+                        }
+                    }
+                }
+                for (r, &v) in acc.iter().enumerate() {
+                    let a = a0 + lo + r;
+                    h[a * m + b] = v;
+                    h[b * m + a] = v;
+                }
+            }
+            for &q in &union {
+                pos[q as usize] = usize::MAX;
             }
         }
         h

@@ -104,6 +104,39 @@ impl Incremental {
         self.border.len()
     }
 
+    /// Whether (and why) bringing the state up to `c` refactorizes: the
+    /// update policy of the [module docs](super), without side effects.
+    pub(super) fn decide(&self, p: &Problem, c: &[bool], opts: &SolverOptions) -> Option<RefactorReason> {
+        if !self.factor.factored {
+            return Some(RefactorReason::Initial);
+        }
+        if (0..p.n).any(|i| self.cur_c[i] && !c[i]) {
+            return Some(RefactorReason::NotSuperset);
+        }
+        let new: Vec<usize> = (0..p.n).filter(|&i| c[i] && !self.cur_c[i]).collect();
+        if new.is_empty() && self.border.is_empty() {
+            return None;
+        }
+        if self.border.len() + new.len() > opts.max_bordered {
+            return Some(RefactorReason::BorderCap);
+        }
+        // Ski rental: refactor once the border work spent since the last
+        // factorization plus the estimate for this call exceeds the cost
+        // of a refactorization.
+        let mut est = 0.0;
+        let mut zlen = self.border_len();
+        for (t, &i) in new.iter().enumerate() {
+            let (f, l) = self.factor.path_estimate(p.lap.rows(i).iter().copied());
+            est += f + ((self.border.len() + t + 1) * l) as f64;
+            zlen += l;
+        }
+        let nb = (self.border.len() + new.len()) as f64;
+        est += 2.0 * zlen as f64 + nb * nb;
+        let refactor_cost = self.factor.factor_flops + 4.0 * self.factor.factor_len as f64;
+        (self.spent + BORDER_FLOP_WEIGHT * est > opts.refactor_ratio * refactor_cost)
+            .then_some(RefactorReason::CostModel)
+    }
+
     /// Brings the factorization / border up to date with `(c, d)`.
     pub(super) fn update(
         &mut self,
@@ -113,35 +146,8 @@ impl Incremental {
         opts: &SolverOptions,
     ) -> Result<UpdateReport, SolveError> {
         let mut rep = UpdateReport::default();
-        let mut reason = None;
-        if !self.factor.factored {
-            reason = Some(RefactorReason::Initial);
-        } else if (0..p.n).any(|i| self.cur_c[i] && !c[i]) {
-            reason = Some(RefactorReason::NotSuperset);
-        }
+        let mut reason = self.decide(p, c, opts);
         let new: Vec<usize> = (0..p.n).filter(|&i| c[i] && !self.cur_c[i]).collect();
-        if reason.is_none() && (!new.is_empty() || !self.border.is_empty()) {
-            if self.border.len() + new.len() > opts.max_bordered {
-                reason = Some(RefactorReason::BorderCap);
-            } else {
-                // Ski rental: refactor once the border work spent since the last
-                // factorization plus the estimate for this call exceeds the cost
-                // of a refactorization.
-                let mut est = 0.0;
-                let mut zlen = self.border_len();
-                for (t, &i) in new.iter().enumerate() {
-                    let (f, l) = self.factor.path_estimate(p.lap.rows(i).iter().copied());
-                    est += f + ((self.border.len() + t + 1) * l) as f64;
-                    zlen += l;
-                }
-                let nb = (self.border.len() + new.len()) as f64;
-                est += 2.0 * zlen as f64 + nb * nb;
-                let refactor_cost = self.factor.factor_flops + 4.0 * self.factor.factor_len as f64;
-                if self.spent + BORDER_FLOP_WEIGHT * est > opts.refactor_ratio * refactor_cost {
-                    reason = Some(RefactorReason::CostModel);
-                }
-            }
-        }
         if reason.is_none() {
             // d changed on the base set: recompute w0 (one solve), no refactorization.
             let base_changed = (0..p.n).any(|i| self.base_c[i] && self.cur_d[i].to_bits() != d[i].to_bits());
