@@ -8,6 +8,11 @@
 //! (and one vertex per component) free. Prints, per path, the total time,
 //! refactorization count, median per-solve time and max relative residual,
 //! plus the factorization times of `L` (LLT of `L + D`) and of the KKT matrix.
+//!
+//! `... -- mesh.obj --columns` instead times the energy form's columns of 256
+//! spread interior vertices, batched against single forward substitutions on
+//! one factorization (medians of 5 alternating repetitions), and checks that
+//! they agree bit for bit.
 
 use std::time::Instant;
 
@@ -117,7 +122,7 @@ fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let path = args
         .first()
-        .ok_or("usage: solver_bench mesh.obj [steps] [--no-naive]")?;
+        .ok_or("usage: solver_bench mesh.obj [steps] [--no-naive] | solver_bench mesh.obj --columns")?;
     let steps: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(100);
     let with_naive = !args.iter().any(|a| a == "--no-naive");
     let (pos, faces) = read_obj(path)?;
