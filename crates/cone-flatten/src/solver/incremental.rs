@@ -63,7 +63,7 @@ const CANCEL_TOL: f64 = 1e-8;
 /// SIMD kernels). Measured on kitten (53K vertices) with the batched kernels
 /// of the border rows: weights 16, 8, 4 and 2 gave 17, 14, 11 and 9
 /// factorizations and flattening times in the ratio 1.34 : 1.14 : 1 : 1.15
-/// (medians of two alternating runs); 4 is the cheapest.
+/// (means of two alternating runs); 4 is the cheapest.
 const BORDER_FLOP_WEIGHT: f64 = 4.0;
 
 /// New border rows per batched forward substitution.
