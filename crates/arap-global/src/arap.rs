@@ -466,16 +466,17 @@ fn csc_from_triplets(n: usize, trip: &[Triplet<usize, usize, c64>]) -> Result<Sp
         // unknowns, merge sort for the long ones of translation unknowns.
         if seg.len() > 32 {
             seg.sort_by_key(|&k| trip[k as usize].row);
-        }
-        for a in 1..seg.len() {
-            let k = seg[a];
-            let r = trip[k as usize].row;
-            let mut b = a;
-            while b > 0 && trip[seg[b - 1] as usize].row > r {
-                seg[b] = seg[b - 1];
-                b -= 1;
+        } else {
+            for a in 1..seg.len() {
+                let k = seg[a];
+                let r = trip[k as usize].row;
+                let mut b = a;
+                while b > 0 && trip[seg[b - 1] as usize].row > r {
+                    seg[b] = seg[b - 1];
+                    b -= 1;
+                }
+                seg[b] = k;
             }
-            seg[b] = k;
         }
         let start = rows.len();
         for &k in seg.iter() {

@@ -34,7 +34,7 @@
 
 use faer::sparse::SparseColMat;
 
-use super::factor::{BatchScratch, KktFactor};
+use super::factor::{BatchScratch, BatchTable, KktFactor};
 use super::problem::Problem;
 use super::{refine_loop, Refiner, Solution, SolveError, SolveStats, SolverOptions};
 
@@ -222,51 +222,24 @@ impl EnergyForm {
     pub fn gram(&mut self, cols: &[Column]) -> Vec<f64> {
         let m = cols.len();
         let mut h = vec![0.0; m * m];
-        // Compact positions of the block's union (usize::MAX elsewhere).
-        let mut pos = vec![usize::MAX; self.factor.dim];
-        let mut union: Vec<u32> = Vec::new();
-        let mut table: Vec<f64> = Vec::new();
+        let mut table = BatchTable::new(self.factor.dim);
         let mut acc: Vec<f64> = Vec::new();
         for a0 in (0..m).step_by(BATCH) {
             let a1 = (a0 + BATCH).min(m);
-            let k = a1 - a0;
-            union.clear();
-            for col in &cols[a0..a1] {
-                for &q in &col.idx {
-                    if pos[q as usize] == usize::MAX {
-                        pos[q as usize] = union.len();
-                        union.push(q);
-                    }
-                }
-            }
-            table.clear();
-            table.resize(union.len() * k, 0.0);
-            for (r, col) in cols[a0..a1].iter().enumerate() {
-                for (&q, &x) in col.idx.iter().zip(&col.val) {
-                    table[pos[q as usize] * k + r] = self.weight[q as usize] * x;
-                }
-            }
+            let block: Vec<(&[u32], &[f64])> = cols[a0..a1].iter().map(|c| (&c.idx[..], &c.val[..])).collect();
+            let weight = &self.weight;
+            table.fill(&block, |q, x| weight[q] * x);
             for (b, cb) in cols[..a1].iter().enumerate() {
                 // Only a >= b is needed: the block's columns from max(a0, b) on.
                 let lo = b.max(a0) - a0;
                 acc.clear();
-                acc.resize(k - lo, -0.0);
-                for (&q, &x) in cb.idx.iter().zip(&cb.val) {
-                    let t = pos[q as usize];
-                    if t != usize::MAX {
-                        for (s, &w) in acc.iter_mut().zip(&table[t * k + lo..(t + 1) * k]) {
-                            *s += w * x;
-                        }
-                    }
-                }
+                acc.resize(a1 - a0 - lo, -0.0);
+                table.accumulate(&cb.idx, &cb.val, lo, &mut acc);
                 for (r, &v) in acc.iter().enumerate() {
                     let a = a0 + lo + r;
                     h[a * m + b] = v;
                     h[b * m + a] = v;
                 }
-            }
-            for &q in &union {
-                pos[q as usize] = usize::MAX;
             }
         }
         h

@@ -74,6 +74,70 @@ impl BatchScratch {
     }
 }
 
+/// A batch of sparse columns (at most a few dozen) tabulated batch-major on
+/// the union of their entries, `table[t * k + r]` for the `t`-th entry of the
+/// union and column `r`, so that products of the whole batch with other
+/// sparse columns cost one lookup per entry of those (the border rows' Gram
+/// entries, the energy form's Gram matrix).
+pub(super) struct BatchTable {
+    /// Position in the union of each factor row (`u32::MAX` outside it).
+    pos: Vec<u32>,
+    union: Vec<u32>,
+    table: Vec<f64>,
+    k: usize,
+}
+
+impl BatchTable {
+    pub(super) fn new(dim: usize) -> Self {
+        Self {
+            pos: vec![u32::MAX; dim],
+            union: Vec::new(),
+            table: Vec::new(),
+            k: 0,
+        }
+    }
+
+    /// Tabulates `scale(q, x)` for every entry `(q, x)` of every column.
+    pub(super) fn fill(&mut self, cols: &[(&[u32], &[f64])], scale: impl Fn(usize, f64) -> f64) {
+        for &q in &self.union {
+            self.pos[q as usize] = u32::MAX;
+        }
+        self.union.clear();
+        for (idx, _) in cols {
+            for &q in idx.iter() {
+                if self.pos[q as usize] == u32::MAX {
+                    self.pos[q as usize] = self.union.len() as u32;
+                    self.union.push(q);
+                }
+            }
+        }
+        self.k = cols.len();
+        self.table.clear();
+        self.table.resize(self.union.len() * self.k, 0.0);
+        for (r, (idx, val)) in cols.iter().enumerate() {
+            for (&q, &x) in idx.iter().zip(val.iter()) {
+                self.table[self.pos[q as usize] as usize * self.k + r] = scale(q as usize, x);
+            }
+        }
+    }
+
+    /// `acc[r - lo] += table_r[q] * x` over the entries `(q, x)` of one column
+    /// in order, for the tabulated columns `r` in `lo..k` (entries outside the
+    /// union would only add exact zeros and are skipped).
+    pub(super) fn accumulate(&self, idx: &[u32], val: &[f64], lo: usize, acc: &mut [f64]) {
+        let k = self.k;
+        for (&q, &x) in idx.iter().zip(val) {
+            let t = self.pos[q as usize];
+            if t != u32::MAX {
+                let row = &self.table[t as usize * k + lo..(t as usize + 1) * k];
+                for (a, &w) in acc.iter_mut().zip(row) {
+                    *a += w * x;
+                }
+            }
+        }
+    }
+}
+
 /// Rows of one register tile of the batched forward substitution.
 const MR: usize = 8;
 /// Width of the column panels of its triangular part.

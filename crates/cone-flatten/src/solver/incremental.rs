@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use super::factor::{BatchScratch, KktFactor};
+use super::factor::{BatchScratch, BatchTable, KktFactor};
 use super::problem::Problem;
 use super::{RefactorReason, SolveError, SolverOptions};
 
@@ -34,8 +34,8 @@ pub(super) struct Incremental {
     mark: Vec<bool>,
     reached: Vec<usize>,
     batch: BatchScratch,
-    /// Compact positions for [`Incremental::gram_against_border`] (`u32::MAX` between uses).
-    batch_pos: Vec<u32>,
+    /// The new rows of one batch, for [`Incremental::gram_against_border`].
+    table: BatchTable,
     row_buf: Vec<(usize, f64)>,
     /// Weighted border flops spent since the last factorization (ski-rental policy).
     spent: f64,
@@ -86,7 +86,7 @@ impl Incremental {
             mark: vec![false; ns],
             reached: Vec::new(),
             batch: BatchScratch::new(ns),
-            batch_pos: vec![u32::MAX; dim],
+            table: BatchTable::new(dim),
             row_buf: Vec::new(),
             spent: 0.0,
         })
@@ -106,14 +106,20 @@ impl Incremental {
 
     /// Whether (and why) bringing the state up to `c` refactorizes: the
     /// update policy of the [module docs](super), without side effects.
-    pub(super) fn decide(&self, p: &Problem, c: &[bool], opts: &SolverOptions) -> Option<RefactorReason> {
+    /// `new` are the vertices of `c` not yet constrained.
+    pub(super) fn decide(
+        &self,
+        p: &Problem,
+        c: &[bool],
+        new: &[usize],
+        opts: &SolverOptions,
+    ) -> Option<RefactorReason> {
         if !self.factor.factored {
             return Some(RefactorReason::Initial);
         }
         if (0..p.n).any(|i| self.cur_c[i] && !c[i]) {
             return Some(RefactorReason::NotSuperset);
         }
-        let new: Vec<usize> = (0..p.n).filter(|&i| c[i] && !self.cur_c[i]).collect();
         if new.is_empty() && self.border.is_empty() {
             return None;
         }
@@ -146,8 +152,8 @@ impl Incremental {
         opts: &SolverOptions,
     ) -> Result<UpdateReport, SolveError> {
         let mut rep = UpdateReport::default();
-        let mut reason = self.decide(p, c, opts);
         let new: Vec<usize> = (0..p.n).filter(|&i| c[i] && !self.cur_c[i]).collect();
+        let mut reason = self.decide(p, c, &new, opts);
         if reason.is_none() {
             // d changed on the base set: recompute w0 (one solve), no refactorization.
             let base_changed = (0..p.n).any(|i| self.base_c[i] && self.cur_d[i].to_bits() != d[i].to_bits());
@@ -320,37 +326,10 @@ impl Incremental {
             return out;
         }
         let diag = self.factor.diag();
-        // Compact positions of the union of the batch's entries.
-        let pos = &mut self.batch_pos;
-        let mut union: Vec<u32> = Vec::new();
-        for (idx, _) in zs {
-            for &q in idx {
-                if pos[q as usize] == u32::MAX {
-                    pos[q as usize] = union.len() as u32;
-                    union.push(q);
-                }
-            }
-        }
-        let mut table = vec![0.0; union.len() * k];
-        for (r, (idx, val)) in zs.iter().enumerate() {
-            for (&q, &z) in idx.iter().zip(val) {
-                table[pos[q as usize] as usize * k + r] = z / diag[q as usize];
-            }
-        }
-        for (j, row) in self.border.iter().enumerate() {
-            let acc = &mut out[j * k..(j + 1) * k];
-            for (&q, &z) in row.z_idx.iter().zip(&row.z_val) {
-                let t = pos[q as usize];
-                if t != u32::MAX {
-                    let w = &table[t as usize * k..(t as usize + 1) * k];
-                    for (a, &wv) in acc.iter_mut().zip(w) {
-                        *a += z * wv;
-                    }
-                }
-            }
-        }
-        for &q in &union {
-            pos[q as usize] = u32::MAX;
+        let cols: Vec<(&[u32], &[f64])> = zs.iter().map(|(i, v)| (&i[..], &v[..])).collect();
+        self.table.fill(&cols, |q, z| z / diag[q]);
+        for (row, acc) in self.border.iter().zip(out.chunks_exact_mut(k)) {
+            self.table.accumulate(&row.z_idx, &row.z_val, 0, acc);
         }
         out
     }
