@@ -27,6 +27,7 @@ pub mod generators;
 pub mod geometry;
 pub mod holonomy;
 pub mod laplacian;
+pub mod ordering;
 pub mod tree_cotree;
 pub mod vec3;
 
@@ -40,4 +41,5 @@ pub use geometry::{
 };
 pub use holonomy::chain_holonomy;
 pub use laplacian::{apply_laplacian, cotan_laplacian, mass_matrix};
+pub use ordering::{nested_dissection, OrderingError};
 pub use tree_cotree::{tree_cotree, EdgeClass, TreeCotree, TreeCotreeError};

@@ -13,7 +13,11 @@ use faer::sparse::linalg::SupernodalThreshold;
 use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
 use faer::{Par, Side};
 
-use super::problem::Problem;
+use std::sync::{Arc, Mutex};
+
+use discrete_geometry::nested_dissection;
+
+use super::problem::{Csc, Problem};
 use super::SolveError;
 
 /// Supernodal structure copied out of faer's symbolic factor (so that the
@@ -149,6 +153,37 @@ impl Supernodes {
     }
 }
 
+/// Most recent vertex orderings, keyed by the Laplacian's pattern: a stage
+/// builds several factorizations of one component (the flattening's solver
+/// and its `FreeRhs` switch; cone-round's energy form, metric and solver),
+/// and the ordering is a pure function of the pattern.
+static ORDERINGS: Mutex<Vec<MemoEntry>> = Mutex::new(Vec::new());
+/// A pattern (column pointers, row indices) and its ordering.
+type MemoEntry = (Vec<usize>, Vec<usize>, Arc<Vec<usize>>);
+/// Orderings kept in [`ORDERINGS`].
+const ORDERINGS_KEPT: usize = 4;
+
+/// The nested-dissection ordering of `L`'s graph
+/// ([`discrete_geometry::nested_dissection`]), `fwd[k]` = vertex eliminated `k`-th.
+fn vertex_ordering(lap: &Csc) -> Result<Arc<Vec<usize>>, SolveError> {
+    let (cp, ri) = lap.pattern();
+    let same = |e: &MemoEntry| e.0 == cp && e.1 == ri;
+    if let Ok(memo) = ORDERINGS.lock() {
+        if let Some(e) = memo.iter().find(|e| same(e)) {
+            return Ok(Arc::clone(&e.2));
+        }
+    }
+    let fwd = nested_dissection(lap.n, cp, ri).map_err(|e| SolveError::Factorization(format!("ordering of L: {e}")))?;
+    let fwd = Arc::new(fwd);
+    if let Ok(mut memo) = ORDERINGS.lock() {
+        if memo.len() == ORDERINGS_KEPT {
+            memo.remove(0);
+        }
+        memo.push((cp.to_vec(), ri.to_vec(), Arc::clone(&fwd)));
+    }
+    Ok(fwd)
+}
+
 /// The full-size KKT system in *scaled* coordinates (see the module docs of
 /// [`crate::solver`]): unknowns `u = sqrt(a) phi` (`n` of them) then one `mu`
 /// per constrainable vertex. Only the lower triangle is stored:
@@ -215,22 +250,12 @@ impl KktFactor {
         let nnz = row_idx.len();
         let pattern = SymbolicSparseColMat::new_checked(dim, dim, col_ptr, None, row_idx);
 
-        // Fill-reducing ordering of L's pattern (AMD through a symbolic Cholesky of L).
-        let lap_sym = p.lap.symbolic();
-        let l_symbolic = factorize_symbolic_cholesky(
-            lap_sym.as_ref(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| SolveError::Factorization(format!("symbolic analysis of L: {e:?}")))?;
-        let amd: Vec<usize> = match l_symbolic.perm() {
-            Some(perm) => perm.arrays().0.to_vec(),
-            None => (0..n).collect(),
-        };
+        // Fill-reducing ordering of L's pattern: nested dissection (half
+        // AMD's flops on kitten's KKT matrix), memoized per pattern.
+        let order = vertex_ordering(&p.lap)?;
         // Interleave: phi_v immediately followed by lam_v.
         let mut fwd = Vec::with_capacity(dim);
-        for &v in &amd {
+        for &v in order.iter() {
             fwd.push(v);
             if let Some(k) = p.lam_of(v) {
                 fwd.push(n + k);

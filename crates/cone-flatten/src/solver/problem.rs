@@ -1,7 +1,7 @@
 //! The validated problem data shared by both solver paths: a sorted CSC copy
 //! of `L`, the areas, the constraint-row scaling and the constrainable index map.
 
-use faer::sparse::{SparseColMatRef, SymbolicSparseColMat};
+use faer::sparse::SparseColMatRef;
 
 use super::SolveError;
 
@@ -54,8 +54,9 @@ impl Csc {
         r.binary_search(&i).ok().map(|k| self.vals(j)[k])
     }
 
-    pub(super) fn symbolic(&self) -> SymbolicSparseColMat<usize> {
-        SymbolicSparseColMat::new_checked(self.n, self.n, self.col_ptr.clone(), None, self.row.clone())
+    /// The column pointers and row indices (the pattern).
+    pub(super) fn pattern(&self) -> (&[usize], &[usize]) {
+        (&self.col_ptr, &self.row)
     }
 
     /// `(L x)_i` for symmetric `L`: column `i` dotted with `x`.
