@@ -50,6 +50,7 @@
 
 use faer::c64;
 use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Col, Side};
 
@@ -410,17 +411,38 @@ pub fn energy_and_rotations(
 
 /// A Hermitian system factorized once.
 struct System {
-    llt: faer::sparse::linalg::solvers::Llt<usize, c64>,
+    llt: Llt<usize, c64>,
+    /// The ordering and symbolic analysis (reference-counted, shared with `llt`).
+    symbolic: SymbolicLlt<usize>,
     n: usize,
 }
 
 impl System {
     fn new(n: usize, trip: &[Triplet<usize, usize, c64>]) -> Result<Self, ArapError> {
+        Self::with_symbolic(n, trip, None)
+    }
+
+    /// Factorizes the triplets' matrix, reusing `symbolic` (the ordering and
+    /// symbolic analysis of another system with the same triplet positions)
+    /// when given.
+    fn with_symbolic(
+        n: usize,
+        trip: &[Triplet<usize, usize, c64>],
+        symbolic: Option<&SymbolicLlt<usize>>,
+    ) -> Result<Self, ArapError> {
+        let fail = |e: String| ArapError::Factorization(e);
         let a = csc_from_triplets(n, trip)?;
-        let llt = a
-            .sp_cholesky(Side::Lower)
-            .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
-        Ok(System { llt, n })
+        let symbolic = match symbolic {
+            Some(s) => s.clone(),
+            None => SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?,
+        };
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
+            .map_err(|e| fail(format!("{e:?}")))?;
+        Ok(System { llt, symbolic, n })
+    }
+
+    fn symbolic(&self) -> &SymbolicLlt<usize> {
+        &self.symbolic
     }
 
     fn solve(&self, rhs: &[c64]) -> Vec<c64> {
@@ -551,8 +573,15 @@ fn global_rhs(
     space.project(&b)
 }
 
-/// `H = P^H L P`, the global step's matrix, factorized.
-fn global_system(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>) -> Result<System, ArapError> {
+/// `H = P^H L P`, the global step's matrix, factorized (with the symbolic
+/// analysis of `like`, a global system of the same mesh and space, if given:
+/// the pattern depends only on those).
+fn global_system(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+    like: Option<&System>,
+) -> Result<System, ArapError> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut trip = Vec::with_capacity(12 * mesh.n_faces());
     let mut q = Vec::new();
@@ -568,7 +597,7 @@ fn global_system(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<F
             push_outer(&mut trip, &q, fr.half_cot[c]);
         }
     }
-    System::new(space.n_unknowns(), &trip).map_err(|e| match e {
+    System::with_symbolic(space.n_unknowns(), &trip, like.map(System::symbolic)).map_err(|e| match e {
         // The matrix is block diagonal by component: name the failing block.
         ArapError::Factorization(msg) => match failing_component(&trip, &unknown_components(mesh, space)) {
             Some(c) => ArapError::Factorization(format!("component {c}: {msg}")),
@@ -843,7 +872,7 @@ pub fn solve(
         cfg,
         total_area: frames.iter().map(|f| f.area).sum(),
     };
-    let system = global_system(mesh, space, &frames)?;
+    let system = global_system(mesh, space, &frames, None)?;
     let mut st = match cfg.init {
         Init::Lscm => State::new(space, lscm(mesh, positions, space, &frames)?),
         Init::CrossField | Init::Conformal | Init::ConformalScale => {
@@ -872,7 +901,7 @@ pub fn solve(
                 (&system, &frames)
             } else {
                 weighted = cone_weighted_frames(mesh, &frames, cones, cfg.cone_weight, cfg.cone_rings);
-                wsys = global_system(mesh, space, &weighted)?;
+                wsys = global_system(mesh, space, &weighted, Some(&system))?;
                 (&wsys, &weighted)
             };
             let mut st = State::new(space, sys.solve(&global_rhs(mesh, space, fr, &rot, shape)));
