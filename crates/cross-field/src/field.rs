@@ -168,7 +168,22 @@ pub fn cross_field(
 }
 
 /// One equation: what it is, `(edge, sign)` terms, the target sum.
-type Equation = (String, Vec<(EdgeId, f64)>, f64);
+type Equation = (EquationOf, Vec<(EdgeId, f64)>, f64);
+
+/// What an equation of [`fix_representatives`] constrains (named only in errors).
+enum EquationOf {
+    GeneratorLoop(usize),
+    Ring(VertexId),
+}
+
+impl std::fmt::Display for EquationOf {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::GeneratorLoop(g) => write!(f, "generator loop {g}"),
+            Self::Ring(v) => write!(f, "the ring around {v}"),
+        }
+    }
+}
 
 fn shared_edge(mesh: &ManifoldMesh, f: FaceId, g: FaceId) -> Option<(EdgeId, bool)> {
     mesh.face_halfedges(f)
@@ -207,7 +222,7 @@ fn fix_representatives(
         let a = chain_holonomy(mesh, geom.corner_angles(), &gl.faces)
             .map_err(|e| FieldError::Inconsistent(e.to_string()))?;
         let k = loop_k.get(g).copied().unwrap_or(0);
-        eqs.push((format!("generator loop {g}"), terms, a - f64::from(k) * FRAC_PI_2));
+        eqs.push((EquationOf::GeneratorLoop(g), terms, a - f64::from(k) * FRAC_PI_2));
     }
     for v in mesh.vertices() {
         if mesh.is_boundary_vertex(v) {
@@ -218,13 +233,25 @@ fn fix_representatives(
             .map(|h| (h.edge(), if h.0 % 2 == 1 { 1.0 } else { -1.0 }))
             .collect();
         let target = geom.vertex_curvatures()[v] - f64::from(cone_k[v.index()]) * FRAC_PI_2;
-        eqs.push((format!("the ring around {v}"), terms, target));
+        eqs.push((EquationOf::Ring(v), terms, target));
     }
     let mut known: Vec<bool> = mesh.edges().map(|e| !unknown(e)).collect();
-    let mut uses: Vec<Vec<usize>> = vec![Vec::new(); mesh.n_edges()];
+    // The equations using each edge, in compressed form (`uses[use_ptr[e]..use_ptr[e + 1]]`).
+    let mut use_ptr = vec![0usize; mesh.n_edges() + 1];
+    for (_, terms, _) in &eqs {
+        for &(e, _) in terms {
+            use_ptr[e.index() + 1] += 1;
+        }
+    }
+    for k in 0..mesh.n_edges() {
+        use_ptr[k + 1] += use_ptr[k];
+    }
+    let mut fill = use_ptr.clone();
+    let mut uses = vec![0usize; use_ptr[mesh.n_edges()]];
     for (i, (_, terms, _)) in eqs.iter().enumerate() {
         for &(e, _) in terms {
-            uses[e.index()].push(i);
+            uses[fill[e.index()]] = i;
+            fill[e.index()] += 1;
         }
     }
     let mut queue: std::collections::VecDeque<usize> = (0..eqs.len()).collect();
@@ -252,7 +279,7 @@ fn fix_representatives(
         let n = ((want - c[e]) / TAU).round();
         c[e] += TAU * n;
         known[e.index()] = true;
-        queue.extend(uses[e.index()].iter().copied());
+        queue.extend(uses[use_ptr[e.index()]..use_ptr[e.index() + 1]].iter().copied());
     }
     for (what, terms, target) in &eqs {
         let got: f64 = terms.iter().map(|&(e, s)| s * c[e]).sum();
