@@ -1606,9 +1606,10 @@ class Bench:
         if ref:
             L.append(f"Machine-speed reference (this host varies by up to 2x within a day): the median numeric "
                      f"factorization of kitten's flattening KKT matrix (faer's supernodal LDL^T, dimension 106246, "
-                     f"4.56e9 flops; {len(ref)} factorizations over the runs above) took **{fmt_t(median(ref))} s** "
-                     f"(min {fmt_t(min(ref))} s). In the quiet run of 2026-12-18 03:35, in which kitten's whole "
-                     f"pipeline took 12.6 s, it took about 0.30 s.")
+                     f"2.43e9 flops in the nested-dissection order; {len(ref)} factorizations over the runs above) "
+                     f"took **{fmt_t(median(ref))} s** (min {fmt_t(min(ref))} s). It measures a cheaper matrix "
+                     f"than the runs before 2026-12-18 13:00, which used AMD's order (4.56e9 flops): on this host, "
+                     f"back to back, the AMD-ordered one took 0.49 s at 12:28 and this one 0.30 s at 12:49.")
             L.append("")
         return L
 

@@ -44,7 +44,7 @@
 //! stored as explicit zeros); for a vertex in `C` the row holds `bhat_i` and
 //! a zero diagonal. The pattern never changes, so the symbolic analysis runs
 //! once. The ordering is a nested-dissection ordering of `L`'s graph
-//! ([`discrete_geometry::nested_dissection`]; on kitten's KKT matrix 2.5e9
+//! ([`discrete_geometry::nested_dissection`]; on kitten's KKT matrix 2.43e9
 //! flops per factorization against 4.56e9 with faer's AMD) with every
 //! vertex's `u_i` immediately followed by its `mu_i`
 //! (`SymmetricOrdering::Custom`). With that ordering every leading principal

@@ -33,8 +33,9 @@ use faer::sparse::SymbolicSparseColMatRef;
 use std::collections::BinaryHeap;
 
 /// Subgraphs of at most this many vertices are ordered by AMD. On kitten's
-/// flattening, 120, 400 and 1000 gave 2.35e9, 2.48e9 and 2.56e9 KKT flops
-/// and the ordering took 0.58, 0.31 and 0.24 s; 400 was the fastest overall.
+/// flattening, 120, 400 and 1000 gave 2.35e9, 2.43e9 and 2.56e9 KKT flops
+/// and the ordering took about 0.58, 0.3 and 0.24 s; 400 was the fastest
+/// overall.
 pub const LEAF: usize = 400;
 /// Coarsening stops at this many vertices.
 pub const COARSEST: usize = 100;
@@ -191,8 +192,10 @@ fn dissect(g: &Graph, ids: &[usize], out: &mut Vec<usize>) {
     let part = separator(g);
     let na = part.iter().filter(|&&p| p == 0).count();
     let nb = part.iter().filter(|&&p| p == 1).count();
-    if na == 0 || nb == 0 {
-        // No useful separator (a near-clique): minimum degree on the whole.
+    if na == 0 || nb == 0 || 10 * na.max(nb) > 9 * n {
+        // No useful separator (a near-clique, or a bisection FM could not
+        // balance): minimum degree on the whole, which also bounds the
+        // recursion depth by log(n) / log(10 / 9).
         leaf_order(g, ids, out);
         return;
     }
