@@ -85,6 +85,8 @@ pub enum OrderingError {
     BadOffsets,
     /// Vertex `vertex` lists a neighbour `neighbor >= n`.
     NeighborOutOfRange { vertex: usize, neighbor: usize },
+    /// More than `u32::MAX` vertices (the adjacency is stored in 32 bits).
+    TooLarge { n: usize },
 }
 
 impl std::fmt::Display for OrderingError {
@@ -97,6 +99,7 @@ impl std::fmt::Display for OrderingError {
             Self::NeighborOutOfRange { vertex, neighbor } => {
                 write!(f, "vertex {vertex} lists neighbour {neighbor}, which is out of range")
             }
+            Self::TooLarge { n } => write!(f, "{n} vertices: more than the ordering supports (2^32 - 1)"),
         }
     }
 }
@@ -111,6 +114,9 @@ impl std::error::Error for OrderingError {}
 /// Returns `fwd`, a permutation of `0..n`: `fwd[k]` is the vertex eliminated
 /// `k`-th (faer's "forward" array of a `SymmetricOrdering::Custom`).
 pub fn nested_dissection(n: usize, xadj: &[usize], adj: &[usize]) -> Result<Vec<usize>, OrderingError> {
+    if n > u32::MAX as usize {
+        return Err(OrderingError::TooLarge { n });
+    }
     if xadj.len() != n + 1 || xadj[0] != 0 || xadj[n] != adj.len() || xadj.windows(2).any(|w| w[0] > w[1]) {
         return Err(OrderingError::BadOffsets);
     }
@@ -182,9 +188,23 @@ fn dissect(g: &Graph, ids: &[usize], out: &mut Vec<usize>) {
     }
     let (comp, ncomp) = components(g);
     if ncomp > 1 {
+        // Vertices by component (ascending within each), in one pass.
+        let mut start = vec![0usize; ncomp + 1];
+        for &c in &comp {
+            start[c + 1] += 1;
+        }
         for c in 0..ncomp {
-            let keep: Vec<bool> = comp.iter().map(|&x| x == c).collect();
-            let (sub, sub_ids) = induced(g, ids, &keep);
+            start[c + 1] += start[c];
+        }
+        let mut next = start.clone();
+        let mut by_comp = vec![0usize; n];
+        for (v, &c) in comp.iter().enumerate() {
+            by_comp[next[c]] = v;
+            next[c] += 1;
+        }
+        let mut local = vec![u32::MAX; n];
+        for c in 0..ncomp {
+            let (sub, sub_ids) = induced_on(g, ids, &by_comp[start[c]..start[c + 1]], &mut local);
             dissect(&sub, &sub_ids, out);
         }
         return;
@@ -236,30 +256,34 @@ fn components(g: &Graph) -> (Vec<usize>, usize) {
 /// The subgraph induced by the vertices with `keep[v]` (unit weights), and
 /// their caller ids.
 fn induced(g: &Graph, ids: &[usize], keep: &[bool]) -> (Graph, Vec<usize>) {
-    let n = g.n();
-    let mut local = vec![u32::MAX; n];
-    let mut sub_ids = Vec::new();
-    for v in 0..n {
-        if keep[v] {
-            local[v] = sub_ids.len() as u32;
-            sub_ids.push(ids[v]);
-        }
+    let verts: Vec<usize> = (0..g.n()).filter(|&v| keep[v]).collect();
+    let mut local = vec![u32::MAX; g.n()];
+    induced_on(g, ids, &verts, &mut local)
+}
+
+/// The subgraph induced by `verts` (ascending), with `local` a scratch map
+/// of `g.n()` entries, all `u32::MAX` on entry and on return: `O(|verts| +
+/// their degrees)`, so splitting a graph into many components stays linear.
+fn induced_on(g: &Graph, ids: &[usize], verts: &[usize], local: &mut [u32]) -> (Graph, Vec<usize>) {
+    for (k, &v) in verts.iter().enumerate() {
+        local[v] = k as u32;
     }
-    let mut xadj = Vec::with_capacity(sub_ids.len() + 1);
+    let mut xadj = Vec::with_capacity(verts.len() + 1);
     let mut adj = Vec::new();
     xadj.push(0);
-    for v in 0..n {
-        if keep[v] {
-            for (u, _) in g.nbrs(v) {
-                if keep[u] {
-                    adj.push(local[u]);
-                }
+    for &v in verts {
+        for (u, _) in g.nbrs(v) {
+            if local[u] != u32::MAX {
+                adj.push(local[u]);
             }
-            xadj.push(adj.len());
         }
+        xadj.push(adj.len());
+    }
+    for &v in verts {
+        local[v] = u32::MAX;
     }
     let ne = adj.len();
-    let m = sub_ids.len();
+    let m = verts.len();
     (
         Graph {
             xadj,
@@ -267,7 +291,7 @@ fn induced(g: &Graph, ids: &[usize], keep: &[bool]) -> (Graph, Vec<usize>) {
             ew: vec![1; ne],
             vw: vec![1; m],
         },
-        sub_ids,
+        verts.iter().map(|&v| ids[v]).collect(),
     )
 }
 

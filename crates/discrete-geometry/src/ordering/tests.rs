@@ -165,6 +165,21 @@ fn disconnected_and_degenerate_graphs_give_permutations() {
     let switches = first_grid.windows(2).filter(|w| w[0] != w[1]).count();
     assert!(switches <= 2, "components interleaved: {switches} switches");
 
+    // Many components (linear, not one pass per component): 60000 isolated
+    // vertices and 20000 disjoint edges.
+    let pairs: Vec<(usize, usize)> = (0..20000).map(|i| (60000 + 2 * i, 60000 + 2 * i + 1)).collect();
+    let (x, a) = csr(100000, &pairs);
+    let p = nested_dissection(100000, &x, &a).unwrap();
+    assert_permutation(&p, 100000);
+    let mut pos = vec![0usize; 100000];
+    for (k, &v) in p.iter().enumerate() {
+        pos[v] = k;
+    }
+    for i in 0..20000 {
+        let (u, v) = (60000 + 2 * i, 60000 + 2 * i + 1);
+        assert_eq!(pos[u].abs_diff(pos[v]), 1, "edge {u}-{v} split");
+    }
+
     // Empty, single vertex, path, star, clique.
     assert_eq!(nested_dissection(0, &[0], &[]).unwrap(), Vec::<usize>::new());
     assert_eq!(nested_dissection(1, &[0, 0], &[]).unwrap(), vec![0]);
