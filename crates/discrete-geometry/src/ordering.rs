@@ -558,6 +558,44 @@ struct Entry {
     stamp: u32,
 }
 
+/// The top entry of `heap` that `valid(vertex, stamp)` accepts (stale
+/// entries are dropped): its gain and vertex.
+fn top_valid(heap: &mut BinaryHeap<Entry>, valid: impl Fn(usize, u32) -> bool) -> Option<(i64, usize)> {
+    while let Some(e) = heap.peek() {
+        let v = (-e.neg_v) as usize;
+        if valid(v, e.stamp) {
+            return Some((e.gain, v));
+        }
+        heap.pop();
+    }
+    None
+}
+
+/// The FM move among the two sides' candidates `(gain, vertex)`: the
+/// feasible one of larger gain, side 0 on equal gains if `zero_on_ties`.
+fn pick_move(
+    cand: [Option<(i64, usize)>; 2],
+    feasible: impl Fn(usize, usize) -> bool,
+    zero_on_ties: bool,
+) -> Option<(usize, usize)> {
+    match (cand[0], cand[1]) {
+        (Some((g0, v0)), Some((g1, v1))) => {
+            let f0 = feasible(0, v0);
+            let f1 = feasible(1, v1);
+            if f0 && (!f1 || g0 > g1 || (g0 == g1 && zero_on_ties)) {
+                Some((0, v0))
+            } else if f1 {
+                Some((1, v1))
+            } else {
+                None
+            }
+        }
+        (Some((_, v0)), None) if feasible(0, v0) => Some((0, v0)),
+        (None, Some((_, v1))) if feasible(1, v1) => Some((1, v1)),
+        _ => None,
+    }
+}
+
 /// Fiduccia–Mattheyses refinement of a bisection's edge cut under the
 /// balance bound [`MAX_PART`]: passes of single-vertex moves (each vertex
 /// at most once per pass), rolled back to the best state of the pass. The
@@ -627,37 +665,16 @@ fn fm_edge(g: &Graph, part: &mut [u8]) {
         let mut best = start;
         let mut best_len = 0;
         while moves.len() - best_len < FM_STALL {
-            // Top valid entry of each side.
-            let mut cand: [Option<(i64, usize)>; 2] = [None, None];
-            for s in 0..2 {
-                while let Some(e) = heaps[s].peek() {
-                    let v = (-e.neg_v) as usize;
-                    if locked[v] || e.stamp != stamp[v] || part[v] as usize != s {
-                        heaps[s].pop();
-                        continue;
-                    }
-                    cand[s] = Some((e.gain, v));
-                    break;
-                }
-            }
+            let cand = [0, 1].map(|s| {
+                top_valid(&mut heaps[s], |v, st| {
+                    !locked[v] && st == stamp[v] && part[v] as usize == s
+                })
+            });
+            // A move out of side `s`; on equal gains, out of the heavier side.
             let feasible = |s: usize, v: usize| w[1 - s] + g.vw[v] <= maxw || w[s] > maxw;
-            let pick = match (cand[0], cand[1]) {
-                (Some((g0, v0)), Some((g1, v1))) => {
-                    let f0 = feasible(0, v0);
-                    let f1 = feasible(1, v1);
-                    if f0 && (!f1 || g0 > g1 || (g0 == g1 && w[0] >= w[1])) {
-                        Some((0, v0))
-                    } else if f1 {
-                        Some((1, v1))
-                    } else {
-                        None
-                    }
-                }
-                (Some((_, v0)), None) if feasible(0, v0) => Some((0, v0)),
-                (None, Some((_, v1))) if feasible(1, v1) => Some((1, v1)),
-                _ => None,
+            let Some((s, v)) = pick_move(cand, feasible, w[0] >= w[1]) else {
+                break;
             };
-            let Some((s, v)) = pick else { break };
             heaps[s].pop();
             flip(v, part, &mut ed, &mut w, &mut cut);
             locked[v] = true;
@@ -814,37 +831,12 @@ fn fm_node(g: &Graph, sep: &mut [u8]) {
         let mut log: Vec<(usize, u8, Vec<usize>)> = Vec::new();
         let mut best_len = 0;
         while log.len() - best_len < FM_STALL {
-            let mut cand: [Option<(i64, usize)>; 2] = [None, None];
-            for s in 0..2 {
-                while let Some(e) = heaps[s].peek() {
-                    let v = (-e.neg_v) as usize;
-                    if locked[v] || e.stamp != stamp[v] || sep[v] != 2 {
-                        heaps[s].pop();
-                        continue;
-                    }
-                    cand[s] = Some((e.gain, v));
-                    break;
-                }
-            }
+            let cand = [0, 1].map(|s| top_valid(&mut heaps[s], |v, st| !locked[v] && st == stamp[v] && sep[v] == 2));
+            // A move into side `s`; on equal gains, into the lighter side.
             let feasible = |s: usize, v: usize| w[s] + g.vw[v] <= maxw;
-            let pick = match (cand[0], cand[1]) {
-                (Some((g0, v0)), Some((g1, v1))) => {
-                    let f0 = feasible(0, v0);
-                    let f1 = feasible(1, v1);
-                    // Prefer the larger gain, then the lighter side.
-                    if f0 && (!f1 || g0 > g1 || (g0 == g1 && w[0] <= w[1])) {
-                        Some((0, v0))
-                    } else if f1 {
-                        Some((1, v1))
-                    } else {
-                        None
-                    }
-                }
-                (Some((_, v0)), None) if feasible(0, v0) => Some((0, v0)),
-                (None, Some((_, v1))) if feasible(1, v1) => Some((1, v1)),
-                _ => None,
+            let Some((s, v)) = pick_move(cand, feasible, w[0] <= w[1]) else {
+                break;
             };
-            let Some((s, v)) = pick else { break };
             heaps[s].pop();
             let other = (1 - s) as u8;
             sep[v] = s as u8;
