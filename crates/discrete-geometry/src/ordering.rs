@@ -525,16 +525,12 @@ fn grow(g: &Graph, seed: usize) -> Vec<u8> {
             gain[u] += 2 * w;
             if part[u] == 1 {
                 stamp[u] = stamp[u].wrapping_add(1);
-                heap.push(Entry {
-                    gain: gain[u],
-                    neg_v: -(u as i64),
-                    stamp: stamp[u],
-                });
+                heap.push(Entry::new(gain[u], u, stamp[u]));
             }
         }
         next = None;
         while let Some(e) = heap.pop() {
-            let u = (-e.neg_v) as usize;
+            let u = e.vertex();
             if part[u] == 1 && e.stamp == stamp[u] {
                 next = Some(u);
                 break;
@@ -558,11 +554,24 @@ struct Entry {
     stamp: u32,
 }
 
+impl Entry {
+    fn new(gain: i64, v: usize, stamp: u32) -> Self {
+        Self {
+            gain,
+            neg_v: -(v as i64),
+            stamp,
+        }
+    }
+    fn vertex(&self) -> usize {
+        (-self.neg_v) as usize
+    }
+}
+
 /// The top entry of `heap` that `valid(vertex, stamp)` accepts (stale
 /// entries are dropped): its gain and vertex.
 fn top_valid(heap: &mut BinaryHeap<Entry>, valid: impl Fn(usize, u32) -> bool) -> Option<(i64, usize)> {
     while let Some(e) = heap.peek() {
-        let v = (-e.neg_v) as usize;
+        let v = e.vertex();
         if valid(v, e.stamp) {
             return Some((e.gain, v));
         }
@@ -654,11 +663,7 @@ fn fm_edge(g: &Graph, part: &mut [u8]) {
         for v in 0..n {
             if ed[v] > -degw[v] {
                 stamp[v] = stamp[v].wrapping_add(1);
-                heaps[part[v] as usize].push(Entry {
-                    gain: ed[v],
-                    neg_v: -(v as i64),
-                    stamp: stamp[v],
-                });
+                heaps[part[v] as usize].push(Entry::new(ed[v], v, stamp[v]));
             }
         }
         let start = score(&w, cut);
@@ -682,11 +687,7 @@ fn fm_edge(g: &Graph, part: &mut [u8]) {
             for (u, _) in g.nbrs(v) {
                 if !locked[u] {
                     stamp[u] = stamp[u].wrapping_add(1);
-                    heaps[part[u] as usize].push(Entry {
-                        gain: ed[u],
-                        neg_v: -(u as i64),
-                        stamp: stamp[u],
-                    });
+                    heaps[part[u] as usize].push(Entry::new(ed[u], u, stamp[u]));
                 }
             }
             let sc = score(&w, cut);
@@ -816,11 +817,7 @@ fn fm_node(g: &Graph, sep: &mut [u8]) {
             stamp[v] = stamp[v].wrapping_add(1);
             if sep[v] == 2 {
                 for s in 0..2u8 {
-                    heaps[s as usize].push(Entry {
-                        gain: gain_into(sep, v, s),
-                        neg_v: -(v as i64),
-                        stamp: stamp[v],
-                    });
+                    heaps[s as usize].push(Entry::new(gain_into(sep, v, s), v, stamp[v]));
                 }
             }
         }
@@ -873,11 +870,7 @@ fn fm_node(g: &Graph, sep: &mut [u8]) {
                 if !locked[x] && sep[x] == 2 {
                     stamp[x] = stamp[x].wrapping_add(1);
                     for t in 0..2u8 {
-                        heaps[t as usize].push(Entry {
-                            gain: gain_into(sep, x, t),
-                            neg_v: -(x as i64),
-                            stamp: stamp[x],
-                        });
+                        heaps[t as usize].push(Entry::new(gain_into(sep, x, t), x, stamp[x]));
                     }
                 }
             }
