@@ -7,6 +7,7 @@
 #   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
+#   make digests / digests-check  # artifact SHA-256s before / after a refactor
 #   make lint                     # rustfmt check and clippy -D warnings
 #   make fixtures                 # regenerate fixtures/meshes from incflat-testkit
 #   make report MESH=...          # pictures + HTML page (make run writes it too)
@@ -94,6 +95,7 @@ $(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(RE
 test:
 	$(CARGO) test --workspace --release --locked
 	$(MAKE) --no-print-directory e2e
+	$(MAKE) --no-print-directory tools-test
 
 # End-to-end snapshot of `make run` on three small fixtures, compared with
 # tests/snapshots/pipeline/*.txt; `make e2e-update` rewrites them.
@@ -103,6 +105,25 @@ e2e: build
 
 e2e-update: build
 	python3 tools/e2e/pipeline_snapshot.py --update
+
+# Unit tests of the Python tools' shared helpers (tools/common.py), with a
+# `make run` on the cube to check arap-global's summary-line parser against
+# incflat-inspect. INCFLAT_BIN=dir runs them on prebuilt binaries.
+.PHONY: tools-test
+tools-test: build
+	python3 -m unittest discover -s tools/tests
+
+# SHA-256 of every artifact and export `make run` writes for the three e2e
+# fixtures and the shared fandisk and elephant (tools/e2e/artifact_digests.py):
+# record before a refactor, check after it (the refactor changes no numbers).
+#   make digests DIGESTS=before.txt ; ... ; make digests-check DIGESTS=before.txt
+DIGESTS ?= $(OUT)/digests.txt
+.PHONY: digests digests-check
+digests: build
+	python3 tools/e2e/artifact_digests.py --write $(DIGESTS)
+
+digests-check: build
+	python3 tools/e2e/artifact_digests.py --check $(DIGESTS)
 
 lint:
 	$(CARGO) fmt --all -- --check

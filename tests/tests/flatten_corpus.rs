@@ -142,7 +142,7 @@ fn flattening_meets_the_required_outcome_on_the_corpus() {
         // The final map: exactly seamless, cone angles as prescribed, finite,
         // with the default ARAP configuration.
         let cone_v: Vec<_> = r.cones.iter().map(|c| c.0).collect();
-        let chains = cross_field::seam_chains(&c.mesh, &seams.seams, &cone_v);
+        let chains = discrete_geometry::seam_chains(&c.mesh, &seams.seams, &cone_v);
         let p = arap_global::parametrize(
             &c.mesh,
             &positions,

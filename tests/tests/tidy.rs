@@ -26,48 +26,43 @@ fn architecture_md_lists_every_crate() {
     }
 }
 
-/// The allowed normal (non-dev) dependency edges between workspace packages.
-const ALLOWED: &[(&str, &str)] = &[
-    ("incflat-stage", "incflat-artifact"),
-    ("mesh-io", "incflat-mesh"),
-    ("mesh-io", "incflat-artifact"),
-    ("mesh-io", "incflat-stage"),
-    ("discrete-geometry", "incflat-mesh"),
-    ("discrete-geometry", "incflat-artifact"),
-    ("discrete-geometry", "incflat-stage"),
-    ("discrete-geometry", "mesh-io"),
-    ("cone-flatten", "incflat-mesh"),
-    ("cone-flatten", "incflat-artifact"),
-    ("cone-flatten", "incflat-stage"),
-    ("cone-flatten", "mesh-io"),
-    ("cone-flatten", "discrete-geometry"),
-    ("cone-round", "incflat-mesh"),
-    ("cone-round", "incflat-artifact"),
-    ("cone-round", "incflat-stage"),
-    ("cone-round", "mesh-io"),
-    ("cone-round", "discrete-geometry"),
-    ("cone-round", "cone-flatten"),
-    ("cross-field", "incflat-mesh"),
-    ("cross-field", "discrete-geometry"),
-    ("cross-field", "incflat-artifact"),
-    ("cross-field", "incflat-stage"),
-    ("cross-field", "mesh-io"),
-    ("arap-global", "incflat-mesh"),
-    ("arap-global", "discrete-geometry"),
-    ("arap-global", "incflat-artifact"),
-    ("arap-global", "incflat-stage"),
-    ("arap-global", "mesh-io"),
-    ("arap-global", "cross-field"),
-    ("incflat-report", "incflat-mesh"),
-    ("incflat-report", "incflat-artifact"),
-    ("incflat-report", "incflat-stage"),
-    ("incflat-report", "mesh-io"),
-    ("incflat-inspect", "incflat-artifact"),
-    ("incflat-inspect", "incflat-stage"),
+/// Every workspace package and its layer. A normal dependency must point to a
+/// strictly lower layer; algorithm stages (layer [`STAGE`]) never depend on
+/// each other, and their dev-dependencies may use only *upstream* stages (to
+/// build realistic test inputs). A package missing here fails the test: a new
+/// crate has to be placed on purpose.
+const LAYERS: &[(&str, u32)] = &[
+    // Vocabulary and the on-disk contract: no workspace dependency at all.
+    ("incflat-mesh", 0),
+    ("incflat-artifact", 0),
+    // What every binary shares.
+    ("incflat-stage", 1),
+    // Foundation libraries.
+    ("mesh-io", 2),
+    ("discrete-geometry", 3),
+    ("incflat-solver", 4),
+    ("incflat-arap", 4),
+    // Algorithm stages (see PIPELINE for their order).
+    ("cone-flatten", STAGE),
+    ("cone-round", STAGE),
+    ("cross-field", STAGE),
+    ("arap-global", STAGE),
+    // Tools: read artifacts, never call a stage's library.
+    ("incflat-inspect", 6),
+    ("incflat-report", 6),
+    // Dev-dependency only (checked below).
+    ("incflat-testkit", 1),
+    // The end-to-end tests may use everything.
+    ("incflat-e2e", 7),
 ];
 
-#[test]
-fn workspace_dependency_edges_follow_the_layering() {
+/// The layer of the algorithm stages.
+const STAGE: u32 = 5;
+
+/// The stages in pipeline order (a stage's dev-dependencies may name earlier ones).
+const PIPELINE: &[&str] = &["cone-flatten", "cone-round", "cross-field", "arap-global"];
+
+fn metadata() -> serde_json::Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let out = Command::new(cargo)
         .args(["metadata", "--no-deps", "--format-version", "1", "--offline"])
@@ -75,32 +70,148 @@ fn workspace_dependency_edges_follow_the_layering() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let meta: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+fn layer(name: &str) -> u32 {
+    LAYERS
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, l)| *l)
+        .unwrap_or_else(|| panic!("workspace package `{name}` has no layer in tidy.rs: place it on purpose"))
+}
+
+/// The dependency edges between workspace packages as (from, to, kind), kind
+/// `None` for normal dependencies, `Some("dev")` or `Some("build")`.
+fn edges() -> Vec<(String, String, Option<String>)> {
+    let meta = metadata();
     let packages = meta["packages"].as_array().unwrap();
     let names: BTreeSet<&str> = packages.iter().map(|p| p["name"].as_str().unwrap()).collect();
-    let allowed: BTreeSet<(&str, &str)> = ALLOWED.iter().copied().collect();
+    let mut out = Vec::new();
     for p in packages {
         let from = p["name"].as_str().unwrap();
+        layer(from);
         for d in p["dependencies"].as_array().unwrap() {
             let to = d["name"].as_str().unwrap();
-            if names.contains(to) && d["kind"].is_null() {
+            if names.contains(to) {
+                out.push((from.to_string(), to.to_string(), d["kind"].as_str().map(String::from)));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn workspace_dependency_edges_follow_the_layering() {
+    let edges = edges();
+    for (from, to, kind) in &edges {
+        let (lf, lt) = (layer(from), layer(to));
+        match kind.as_deref() {
+            None | Some("build") => {
                 assert!(
-                    allowed.contains(&(from, to)),
-                    "dependency {from} -> {to} is not in the layering allow-list"
+                    lt < lf,
+                    "dependency {from} -> {to} runs sideways or upward (layers {lf} -> {lt}); see ARCHITECTURE.md"
                 );
+                assert!(
+                    to != "incflat-testkit",
+                    "{from} depends on incflat-testkit outside dev-dependencies"
+                );
+                if lf == STAGE {
+                    assert!(
+                        lt != STAGE,
+                        "stage {from} depends on stage {to}: stages meet through artifacts"
+                    );
+                }
+            }
+            _ => {
+                // Tests of a stage may build their inputs with an upstream stage.
+                if lf == STAGE && lt == STAGE {
+                    let pos = |n: &str| PIPELINE.iter().position(|p| *p == n).unwrap();
+                    assert!(pos(to) < pos(from), "the tests of {from} use the downstream stage {to}");
+                }
+                if lf < STAGE {
+                    assert!(lt < STAGE, "the tests of foundation crate {from} use stage {to}");
+                }
             }
         }
     }
     // The vocabulary and artifact crates depend on no workspace crate.
-    for base in ["incflat-mesh", "incflat-artifact"] {
-        let p = packages.iter().find(|p| p["name"] == base).unwrap();
-        for d in p["dependencies"].as_array().unwrap() {
-            assert!(
-                !names.contains(d["name"].as_str().unwrap()),
-                "{base} must not depend on workspace crates"
-            );
+    for (from, to, _) in &edges {
+        assert!(
+            layer(from) > 0,
+            "{from} must not depend on workspace crates (it depends on {to})"
+        );
+    }
+    // The check can fail: a stage-to-stage edge is refused.
+    assert!(layer("cone-round") == STAGE && layer("cone-flatten") == STAGE);
+}
+
+/// Every source file of a crate or tool stays under 1,000 lines, and every
+/// binary's `main.rs` is argument parsing plus one call (at most 150 lines).
+#[test]
+fn source_files_stay_small_and_binaries_thin() {
+    for dir in ["crates", "tools"] {
+        for path in rust_sources(&root().join(dir)) {
+            let lines = std::fs::read_to_string(&path).unwrap().lines().count();
+            let rel = path.strip_prefix(root()).unwrap().display().to_string();
+            if rel.contains("/src/") {
+                assert!(lines <= 1000, "{rel} has {lines} lines (at most 1,000)");
+            }
+            if path.file_name().is_some_and(|n| n == "main.rs") {
+                assert!(lines <= 150, "{rel} has {lines} lines (a main.rs is at most 150)");
+            }
         }
     }
+}
+
+/// Only the I/O crates and the binaries' glue touch the file system: the
+/// algorithm modules of a stage are pure (`stage.rs` and `main.rs` read and
+/// write, through incflat-stage).
+#[test]
+fn algorithm_modules_do_not_touch_files() {
+    let allowed_crates = ["incflat-artifact", "incflat-stage", "mesh-io", "incflat-testkit"];
+    for e in std::fs::read_dir(root().join("crates")).unwrap() {
+        let krate = e.unwrap().path();
+        let name = krate.file_name().unwrap().to_string_lossy().into_owned();
+        if allowed_crates.contains(&name.as_str()) {
+            continue;
+        }
+        for path in rust_sources(&krate.join("src")) {
+            let file = path.file_name().unwrap().to_string_lossy().into_owned();
+            if file == "main.rs" || file == "stage.rs" {
+                continue;
+            }
+            let text = std::fs::read_to_string(&path).unwrap();
+            for needle in ["std::fs", "File::", "fs::read", "fs::write"] {
+                assert!(
+                    !text.contains(needle),
+                    "{} uses `{needle}`: only main.rs and stage.rs may touch files",
+                    path.display()
+                );
+            }
+        }
+    }
+}
+
+/// Every `.rs` file below `dir` (not `target/`).
+fn rust_sources(dir: &std::path::Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        let Ok(rd) = std::fs::read_dir(&d) else { continue };
+        for f in rd {
+            let p = f.unwrap().path();
+            if p.is_dir() {
+                if p.file_name().is_some_and(|n| n != "target") {
+                    stack.push(p);
+                }
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
 }
 
 /// Results must not depend on the thread count: nothing in the workspace

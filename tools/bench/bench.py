@@ -50,7 +50,10 @@ import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import common  # noqa: E402
+from common import REPO, cell, median, read_text  # noqa: E402
+
 PI = math.pi
 
 # --- what to measure ---------------------------------------------------------
@@ -99,8 +102,7 @@ FOLD_CONTROLS = ["fandisk", "fertility", "lion", "decimated_knight", "3holes", "
 # (j) dirty meshes that parametrize only thanks to mollification.
 DEGENERATE_EXTRA = ["capsule_degenerate"]
 # (e) every clean shared mesh (not dirty/; igea_268k only with --with-igea).
-PARAM_SKIP_FOLDERS = {"dirty"}
-PARAM_BIG = "igea_268k"
+# (common.clean_meshes: not dirty/, large/igea_268k only with --with-igea)
 # Paper, Table 1: D_final (our method) and D_MI (MI-ARAP), mean triangle distortion.
 PAPER["fandisk"].update({"d_final": 0.0829, "d_mi": 0.161})
 PAPER["elephant"].update({"d_final": 0.113, "d_mi": 0.197})
@@ -124,18 +126,6 @@ def log(msg: str) -> None:
     print(f"[bench {time.strftime('%H:%M:%S')}] {msg}", file=sys.stderr, flush=True)
 
 
-def read_text(path: Path) -> str:
-    try:
-        return path.read_text(errors="replace")
-    except OSError:
-        return ""
-
-
-def median(xs):
-    xs = [x for x in xs if x is not None]
-    return statistics.median(xs) if xs else None
-
-
 def fmt(x, nd=2, dash="–"):
     if x is None:
         return dash
@@ -157,11 +147,6 @@ def fmt_t(x):
     return f"{x:.1f}"
 
 
-def cell(s: str) -> str:
-    """Text safe inside a markdown table cell."""
-    return s.replace("|", "\\|")
-
-
 def last_line(text: str, n: int = 160) -> str:
     lines = [ln.strip() for ln in text.strip().splitlines() if ln.strip()]
     s = lines[-1] if lines else ""
@@ -181,74 +166,11 @@ def err_line(text: str, n: int = 160) -> str:
     return s if len(s) <= n else s[: n - 1] + "…"
 
 
-ARAP_LINE = re.compile(r"arap-global: (\d+) iterations \(([^,)]*), within 1% of the final energy after (\d+)\), "
-                       r"energy ([-+0-9.eE]+|nan|inf|NaN)")
-
-
-def parse_arap_stderr(text: str) -> dict:
-    """arap-global's summary line: iterations, converged, iterations to 1% of the final energy, energy."""
-    m = ARAP_LINE.search(text)
-    if not m:
-        return {}
-    return {"iterations": int(m.group(1)), "converged": m.group(2).strip() == "converged",
-            "to_1pct": int(m.group(3)), "energy": float(m.group(4))}
-
-
-def summary_from_stderr(text: str) -> dict | None:
-    """Fallback when incflat-inspect cannot read the PARM artifact: the PARM
-    summary fields that arap-global's stderr line prints (rounded there)."""
-    lg = parse_arap_stderr(text)
-    line = next((ln for ln in text.splitlines() if ln.startswith("arap-global:")), "")
-    num = r"([-+0-9.eE]+|nan|inf)"
-    pat = {"mean": rf"distortion mean {num}", "area_weighted": rf"area-weighted {num}", "max": rf"max {num}",
-           "below_0_2": rf"{num}% below 0\.2", "flipped": r"(\d+) flipped", "cones": r"(\d+) cones,",
-           "edges": r"(\d+) seam edges", "max_residual": rf"seam residual {num}"}
-    v = {}
-    for k, rx in pat.items():
-        m = re.search(rx, line)
-        v[k] = (int(m.group(1)) if k in ("flipped", "cones", "edges") else float(m.group(1))) if m else None
-    if not lg or v["mean"] is None:
-        return None
-    if v["below_0_2"] is not None:
-        v["below_0_2"] /= 100
-    return {"arap": {k: lg[k] for k in ("iterations", "converged", "energy")},
-            "distortion": {k: v[k] for k in ("mean", "area_weighted", "max", "below_0_2", "flipped")},
-            "seams": {k: v[k] for k in ("cones", "edges", "max_residual")}, "faces": None}
-
-
-def off_to_obj(src: Path, dst: Path) -> None:
-    """Minimal ASCII OFF -> OBJ (`v` / `f` lines) that keeps vertex and face order
-    and copies coordinates as written: mesh-io keeps the input order, so the
-    evaluator's --input check compares like with like. Triangles only."""
-    rows = []
-    for ln in src.read_text(errors="replace").splitlines():
-        t = ln.split("#", 1)[0].split()
-        if t:
-            rows.append(t)
-    if not rows or rows[0][0].upper() != "OFF":
-        raise ValueError(f"{src.name}: not a plain ASCII OFF file (header {rows[0][0] if rows else 'missing'})")
-    head, i = (rows[0][1:], 1) if len(rows[0]) > 1 else ((rows[1] if len(rows) > 1 else []), 2)
-    if len(head) < 2:
-        raise ValueError(f"{src.name}: bad OFF counts line")
-    nv, nf = int(head[0]), int(head[1])
-    if len(rows) < i + nv + nf:
-        raise ValueError(f"{src.name}: truncated ({len(rows) - i} data lines, header says {nv} + {nf})")
-    out = []
-    for t in rows[i:i + nv]:
-        if len(t) < 3:
-            raise ValueError(f"{src.name}: vertex line with {len(t)} numbers")
-        [float(x) for x in t[:3]]  # noqa: B018 (validate)
-        out.append("v " + " ".join(t[:3]))
-    for t in rows[i + nv:i + nv + nf]:
-        k = int(t[0])
-        if k != 3 or len(t) < 4:
-            raise ValueError(f"{src.name}: face with {k} corners (only triangles are converted)")
-        idx = [int(x) for x in t[1:4]]
-        if min(idx) < 0 or max(idx) >= nv:
-            raise ValueError(f"{src.name}: face index out of range")
-        out.append("f " + " ".join(str(x + 1) for x in idx))
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    dst.write_text("\n".join(out) + "\n")
+def arap_log(stderr: str) -> dict:
+    """arap-global's summary line: iterations, converged, iterations to 1% of
+    the final energy, energy; a field the line lacks is left out (shown as –)."""
+    p = common.parse_arap_summary(stderr) or {}
+    return {k: p[k] for k in ("iterations", "converged", "to_1pct", "energy") if p.get(k) is not None}
 
 
 def toml_value(v) -> str | None:
@@ -354,8 +276,7 @@ class Bench:
     def __init__(self, args):
         self.args = args
         self.meshes_root = Path(args.meshes)
-        idx = json.loads((self.meshes_root / "index.json").read_text())
-        self.index = {m["name"]: m for m in idx["meshes"]}
+        self.index = common.load_index(self.meshes_root)
         self.work = Path(args.work)
         if self.work.exists():
             shutil.rmtree(self.work)
@@ -414,14 +335,7 @@ class Bench:
         return d
 
     def inspect(self, art: Path) -> dict | None:
-        r = subprocess.run([str(self.bin / "incflat-inspect"), "--json", str(art)],
-                           capture_output=True, text=True)
-        if r.returncode != 0:
-            return None
-        try:
-            return json.loads(r.stdout)
-        except json.JSONDecodeError:
-            return None
+        return self.inspect_err(art)[0]
 
     def prepare(self, name) -> dict:
         """mesh-io and discrete-geometry, `runs` times each (median time)."""
@@ -676,16 +590,7 @@ class Bench:
     # -- the complete pipeline: sections (e)-(h) --------------------------------
     def inspect_err(self, art: Path):
         """incflat-inspect --json: (parsed JSON, None) or (None, the error line)."""
-        try:
-            r = subprocess.run([str(self.bin / "incflat-inspect"), "--json", str(art)], capture_output=True, text=True)
-        except OSError as e:
-            return None, str(e)
-        if r.returncode != 0:
-            return None, err_line(r.stderr) or f"rc={r.returncode}"
-        try:
-            return json.loads(r.stdout), None
-        except json.JSONDecodeError as e:
-            return None, f"bad JSON ({e})"
+        return common.inspect_json(self.bin / "incflat-inspect", art, timeout=None)
 
     def mesh_file(self, name) -> Path | None:
         f = self.meta(name).get("file")
@@ -784,7 +689,7 @@ class Bench:
                 res["rss_kb"] = max(res["rss_kb"] or 0, r["rss_kb"])
             j, ierr = self.inspect_err(out)
             if j is None:
-                cur = summary_from_stderr(r["stderr"])
+                cur = common.parm_summary_from_stderr(r["stderr"])
                 if cur is None:
                     res["error"] = f"incflat-inspect could not read the PARM artifact: {ierr}"
                     return res
@@ -796,7 +701,7 @@ class Bench:
                 s = j.get("summary", {})
                 cur = {"arap": s.get("arap") or {}, "distortion": s.get("distortion") or {},
                        "seams": s.get("seams") or {}, "faces": s.get("faces")}
-            cur["log"] = parse_arap_stderr(r["stderr"])
+            cur["log"] = arap_log(r["stderr"])
             if first is None:
                 first = cur
             elif (cur["arap"].get("iterations"), cur["arap"].get("energy"), cur["distortion"].get("mean")) != \
@@ -866,7 +771,8 @@ class Bench:
         self.param[name] = res
         if res["ok"]:
             log(f"{name}: export, evaluator")
-            res["eval"] = self.export_eval(pipe["dir"], res["param"], src)
+            res["eval"] = self.export_eval(pipe["dir"], res["param"],
+                                           *common.obj_for_evaluator(src, pipe["dir"] / "input.obj"))
         return res
 
     def derived_cfg(self, stage: str, file_name: str, **over) -> Path:
@@ -913,13 +819,8 @@ class Bench:
         root = Path(self.args.external_cones)
         for label, mesh, cones in EXTERNAL_CONES:
             src = root / mesh
-            inp, inp_err = src, None
-            if src.suffix.lower() == ".off":  # the evaluator reads OBJ only
-                inp = self.work / "ext" / (src.stem + ".obj")
-                try:
-                    off_to_obj(src, inp)
-                except (OSError, ValueError) as e:
-                    inp, inp_err = None, f"OFF -> OBJ for the evaluator: {e}"
+            # the evaluator reads OBJ only: OFF converted, same vertex and face order
+            inp, inp_err = common.obj_for_evaluator(src, self.work / "ext" / (src.stem + ".obj"))
             for mode, cf in (("imported", root / cones), ("ours", None)):
                 key = f"ext-{label}-{mode}"
                 pipe = self.pipe(key, src, cf)
@@ -989,7 +890,8 @@ class Bench:
         res = self.arap(pipe, self.pipe_cfg["arap-global-unguarded"], "param-unguarded.art", self.args.runs,
                         f"{name} (unguarded config)")
         if res["ok"]:
-            res["eval"] = self.export_eval(pipe["dir"], res["param"], self.mesh_file(name))
+            res["eval"] = self.export_eval(pipe["dir"], res["param"],
+                                           *common.obj_for_evaluator(self.mesh_file(name), pipe["dir"] / "input.obj"))
         self.folds[name] = res
         return res
 
@@ -1037,8 +939,7 @@ class Bench:
         self.scaling = by_f(sel(SCALING_MESHES, "c"))
         self.rounding = sel(ROUND_MESHES, "d")
         # (e) every clean shared mesh; (f) three meshes, or the --only selection; (h) two.
-        clean = [n for n, m in self.index.items() if m.get("folder") not in PARAM_SKIP_FOLDERS
-                 and (n != PARAM_BIG or self.args.with_igea)]
+        clean = common.clean_meshes(self.index, with_big=self.args.with_igea)
         # (e)'s meshes whether or not (e) runs: (i) runs on them too.
         pipe_meshes = by_f([n for n in clean if only is None or n in only])
         self.param_meshes = list(pipe_meshes) if "e" in sec else []
@@ -1100,13 +1001,8 @@ class Bench:
 
     @staticmethod
     def git_state():
-        def sh(*a):
-            try:
-                return subprocess.run(a, capture_output=True, text=True, cwd=REPO).stdout.strip()
-            except OSError:
-                return ""
-        return (sh("git", "rev-parse", "HEAD") or "unknown",
-                bool(sh("git", "status", "--porcelain", "--untracked-files=no")))
+        g_ = common.git_state(full=True)
+        return g_["head"] or "unknown", bool(g_["dirty"])
 
     # --- report --------------------------------------------------------------
     def machine(self) -> list[str]:
@@ -1939,21 +1835,16 @@ def ensure_evaluator_deps():
     """The evaluator (run with this Python) needs numpy and scipy: install them
     with pip if missing, and stop before any measurement if that fails (else
     every evaluator verdict of the run would be a failure)."""
-    probe = [sys.executable, "-c", "import numpy, scipy"]
-    if subprocess.run(probe, capture_output=True).returncode == 0:
-        return
-    log("the evaluator needs numpy and scipy: pip install numpy scipy")
-    r = subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "numpy", "scipy"],
-                       capture_output=True, text=True)
-    if r.returncode != 0 or subprocess.run(probe, capture_output=True).returncode != 0:
-        sys.exit(f"bench: numpy and scipy are needed by the evaluator and could not be installed: "
-                 f"{(r.stderr or r.stdout).strip()[-500:]}")
+    try:
+        common.ensure_python_packages(sys.executable, ["numpy", "scipy"], log)
+    except RuntimeError as e:
+        sys.exit(f"bench: numpy and scipy are needed by the evaluator and could not be installed: {e}")
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default="target/release", help="directory with the stage binaries")
-    ap.add_argument("--meshes", default="/work/shared/meshes", help="shared mesh folder (with index.json)")
+    ap.add_argument("--meshes", default=str(common.SHARED / "meshes"), help="shared mesh folder (with index.json)")
     ap.add_argument("--out", default=str(REPO / "BENCHMARKS.md"))
     ap.add_argument("--work", default="/tmp/incflat-bench", help="scratch folder (wiped at start)")
     ap.add_argument("--runs", type=int, default=3, help="repeats per timed measurement (median)")
@@ -1966,8 +1857,8 @@ def main():
     ap.add_argument("--sections", default=",".join(ALL_SECTIONS),
                     help="comma-separated sections to run and report (default: a,b,c,d,e,f,g,h,i,j)")
     ap.add_argument("--with-igea", action="store_true", help="include large/igea_268k in (e)")
-    ap.add_argument("--evaluator", default="/work/shared/eval/evalparam.py", help="independent evaluator")
-    ap.add_argument("--external-cones", default="/work/shared/external-cones",
+    ap.add_argument("--evaluator", default=str(common.SHARED / "eval" / "evalparam.py"), help="independent evaluator")
+    ap.add_argument("--external-cones", default=str(common.SHARED / "external-cones"),
                     help="folder with the external cone sets of (g)")
     args = ap.parse_args()
     bad = set(x.strip() for x in args.sections.split(",") if x.strip()) - set(ALL_SECTIONS)

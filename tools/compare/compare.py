@@ -26,8 +26,9 @@ For each selected mesh:
   `make run MESH=<mesh file there> CONES=<cone file> OUT=<out>/<mesh>/mi`:
   the paper's MI-ARAP comparison.
 
-Every OBJ is scored with `evalparam.py OUT.obj --input IN.obj --json` (.off
-inputs are converted to OBJ in vertex and face order for --input).  Distortion
+Every OBJ is scored with `evalparam.py OUT.obj --input IN.obj --json` (.off and
+.ply inputs are converted to OBJ in vertex and face order for --input, by
+tools/common.py).  Distortion
 is compared after the evaluator's best uniform rescale (`distortion.rescaled`),
 because the xatlas UVs are normalized into [0, 1].
 
@@ -45,6 +46,7 @@ out/compare-venv), created with `python3 -m venv` and pip on first use.
     python3 tools/compare/compare.py --with-igea             # also large/igea_268k
     python3 tools/compare/compare.py --xatlas-as-packed      # + xatlas scored as packed (mirrored)
     python3 tools/compare/compare.py --report-only           # rewrite the markdown from summary.json
+    python3 tools/compare/compare.py --bin DIR --meshes fandisk   # prebuilt binaries in DIR: no cargo
 """
 
 from __future__ import annotations
@@ -58,18 +60,19 @@ import os
 import platform
 import re
 import shutil
-import signal
-import statistics
 import subprocess
 import sys
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-SHARED = Path("/work/shared")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import common  # noqa: E402
+from common import REPO, cell, rel  # noqa: E402
+
+SHARED = common.SHARED
 PIP_PACKAGES = ["numpy", "scipy", "xatlas"]
-BIG_MESHES = {"igea_268k"}          # only with --with-igea (or named in --meshes)
-SKIP_FOLDERS = {"dirty"}            # not clean
+BIG_MESHES = common.BIG_MESHES      # only with --with-igea (or named in --meshes)
+SKIP_FOLDERS = common.DIRTY_FOLDERS  # not clean
 # /work/shared/external-cones/README.md: mesh file and cone file there, and the
 # corpus mesh that is the same surface (same vertex order), if any.
 EXTERNAL = {
@@ -91,18 +94,10 @@ def log(msg: str) -> None:
 
 
 # --- processes ----------------------------------------------------------------
-def child_env() -> dict:
-    """The environment for child processes: without the parent make's flags
-    (`make compare MESH=x` must not leak MESH=x into our `make run MESH=...`)."""
-    env = dict(os.environ)
-    for k in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES", "MAKE_TERMOUT", "MAKE_TERMERR"):
-        env.pop(k, None)
-    return env
-
-
 def run(argv: list[str], log_path: Path, timeout: float, cwd: Path = REPO) -> dict:
-    """Runs argv (own process group), stdout+stderr to log_path (stdout also
-    returned).  Returns rc (None on timeout), wall seconds, stdout text."""
+    """Runs argv (own process group, without the parent make's flags), stderr
+    to log_path, stdout to log_path + .stdout (also returned).  Returns rc
+    (None on timeout: the process group is killed), wall seconds, stdout text."""
     log_path.parent.mkdir(parents=True, exist_ok=True)
     out_path = log_path.with_suffix(log_path.suffix + ".stdout")
     with open(log_path, "wb") as err, open(out_path, "wb") as out:
@@ -110,19 +105,10 @@ def run(argv: list[str], log_path: Path, timeout: float, cwd: Path = REPO) -> di
         err.flush()
         t0 = time.perf_counter()
         try:
-            p = subprocess.Popen(argv, cwd=cwd, stdout=out, stderr=err, stdin=subprocess.DEVNULL,
-                                 env=child_env(), start_new_session=True)
+            p = common.start(argv, cwd=cwd, stdout=out, stderr=err)
         except OSError as e:
             return {"rc": -1, "wall": 0.0, "stdout": "", "error": f"cannot start {argv[0]}: {e}"}
-        try:
-            rc = p.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            try:
-                os.killpg(p.pid, signal.SIGKILL)   # our own child's process group
-            except ProcessLookupError:
-                pass
-            p.wait()
-            rc = None
+        rc = None if common.wait_or_kill(p, timeout) else p.returncode
         wall = time.perf_counter() - t0
     stdout = out_path.read_text(errors="replace")
     res = {"rc": rc, "wall": wall, "stdout": stdout, "error": None}
@@ -143,84 +129,25 @@ def last_error(log_path: Path, stdout: str = "") -> str:
     return lines[-1][:200] if lines else "(no output)"
 
 
-def rel(p: Path) -> str:
-    try:
-        return str(Path(p).resolve().relative_to(REPO))
-    except ValueError:
-        return str(p)
-
-
 # --- virtual environment --------------------------------------------------------
 def ensure_venv(venv: Path) -> tuple[Path, dict]:
     """venv's python with numpy, scipy and xatlas; creates/installs as needed.
     Raises RuntimeError when that is impossible (the tool cannot work then)."""
     py = venv / "bin" / "python"
-    probe = "import json, numpy, scipy, xatlas, importlib.metadata as m; " \
-            "print(json.dumps({k: m.version(k) for k in ('numpy', 'scipy', 'xatlas')}))"
-
-    def versions():
-        if not py.exists():
-            return None
-        r = subprocess.run([str(py), "-c", probe], capture_output=True, text=True, env=child_env())
-        return json.loads(r.stdout) if r.returncode == 0 else None
-
-    v = versions()
-    if v is not None:
-        return py, v
     if not py.exists():
         log(f"creating virtual environment {rel(venv)}")
         r = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True,
-                           env=child_env())
+                           env=common.child_env())
         if r.returncode != 0:
             raise RuntimeError(f"python3 -m venv {venv} failed: {r.stderr.strip()[-500:]}")
-    log(f"pip install {' '.join(PIP_PACKAGES)} into {rel(venv)}")
-    r = subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
-                        *PIP_PACKAGES], capture_output=True, text=True, env=child_env())
-    if r.returncode != 0:
-        raise RuntimeError(f"pip install {' '.join(PIP_PACKAGES)} failed: {r.stderr.strip()[-800:]}")
-    v = versions()
-    if v is None:
-        raise RuntimeError(f"{py} still cannot import {', '.join(PIP_PACKAGES)} after pip install")
-    return py, v
+    return py, common.ensure_python_packages(py, PIP_PACKAGES, log)
 
 
 # --- meshes ---------------------------------------------------------------------
-def off_to_obj(src: Path, dst: Path) -> None:
-    """ASCII OFF -> OBJ `v`/`f` lines, same vertex and face order, coordinates
-    copied as written (mesh-io keeps the input order, so the evaluator's
-    --input check compares like with like).  Triangles only."""
-    rows = [t for t in (ln.split("#", 1)[0].split() for ln in src.read_text(errors="replace").splitlines()) if t]
-    if not rows or not rows[0][0].upper().endswith("OFF"):
-        raise ValueError(f"{src.name}: not an ASCII OFF file")
-    head, i = (rows[0][1:], 1) if len(rows[0]) > 1 else (rows[1] if len(rows) > 1 else [], 2)
-    nv, nf = int(head[0]), int(head[1])
-    if len(rows) < i + nv + nf:
-        raise ValueError(f"{src.name}: truncated")
-    out = [f"# {src.name} converted to OBJ by tools/compare/compare.py (same vertex and face order)"]
-    for t in rows[i:i + nv]:
-        [float(x) for x in t[:3]]  # validate
-        out.append("v " + " ".join(t[:3]))
-    for t in rows[i + nv:i + nv + nf]:
-        if int(t[0]) != 3 or len(t) < 4:
-            raise ValueError(f"{src.name}: a face with {t[0]} corners (triangles only)")
-        idx = [int(x) for x in t[1:4]]
-        if min(idx) < 0 or max(idx) >= nv:
-            raise ValueError(f"{src.name}: face index out of range")
-        out.append("f " + " ".join(str(x + 1) for x in idx))
-    dst.parent.mkdir(parents=True, exist_ok=True)
-    dst.write_text("\n".join(out) + "\n")
-
-
-def load_index(meshes_dir: Path) -> dict:
-    idx = json.loads((meshes_dir / "index.json").read_text())
-    return {m["name"]: m for m in idx["meshes"]}
-
-
 def select(args, index: dict) -> list[dict]:
     """[{name, file (Path|None), clean, meta, ext (mesh, cones, same_as)|None, error}]."""
     ext_dir = Path(args.external_cones)
-    clean = [n for n, m in index.items() if m["folder"] not in SKIP_FOLDERS
-             and (n not in BIG_MESHES or args.with_igea)]
+    clean = common.clean_meshes(index, with_big=args.with_igea)
     names = args.meshes.split() if args.meshes and args.meshes.strip() else \
         clean + ([] if args.no_external else [n for n in EXTERNAL if n not in index])
     out, seen = [], set()
@@ -302,14 +229,24 @@ def evaluate(ctx, obj: Path, input_obj: Path, tag: str, mdir: Path) -> dict:
 
 
 # --- the three methods --------------------------------------------------------------
+def make_argv(ctx, *targets: str) -> list[str]:
+    """make with the prebuilt binaries of --bin (`-o build BIN=...`: no cargo) if given."""
+    return [ctx.args.make, "--no-print-directory", *common.prebuilt_make_args(ctx.args.bin), *targets]
+
+
 def make_build(ctx) -> dict:
-    return run([ctx.args.make, "--no-print-directory", "build"], ctx.out / "build.log", ctx.args.build_timeout)
+    return run(make_argv(ctx, "build"), ctx.out / "build.log", ctx.args.build_timeout)
+
+
+def bin_dir(ctx) -> Path:
+    """The folder of the stage binaries that make runs: --bin, else target/<profile>/."""
+    return Path(ctx.args.bin).resolve() if ctx.args.bin else REPO / "target" / ctx.args.profile
 
 
 def bin_state(ctx) -> dict:
-    """(mtime, size) of the built executables in target/<profile>/: a change
+    """(mtime, size) of the built executables in the binaries' folder: a change
     means cargo relinked something (the workspace may be edited meanwhile)."""
-    d, st = REPO / "target" / ctx.args.profile, {}
+    d, st = bin_dir(ctx), {}
     if d.is_dir():
         for p in d.iterdir():
             try:
@@ -332,7 +269,7 @@ def run_incflat(ctx, mdir: Path, mesh: Path, input_obj: Path | None, tag: str,
     timed run (a concurrent edit), the run is repeated once."""
     res = {"ok": False, "error": None, "time": None}
     out_dir = mdir / tag
-    argv = [ctx.args.make, "--no-print-directory", "run", f"MESH={mesh}", f"OUT={out_dir}"]
+    argv = make_argv(ctx, "run", f"MESH={mesh}", f"OUT={out_dir}")
     if cones is not None:
         argv.append(f"CONES={cones}")
     # the Makefile's DIR: $(OUT)/$(basename $(notdir $(MESH)))[-$(notdir $(CONES))]
@@ -367,26 +304,30 @@ def run_incflat(ctx, mdir: Path, mesh: Path, input_obj: Path | None, tag: str,
         res["error"] = f"make run: expected one param.obj under {rel(out_dir)}, found {len(objs)}"
         return res
     res["obj"] = str(objs[0])
-    res["summary"] = arap_line((mdir / f"{tag}.log").read_text(errors="replace") + "\n"
-                               + (mdir / f"{tag}.rest.log").read_text(errors="replace"))
-    m = re.search(r"(\d+) cones, ", res["summary"] or "")
-    res["pipeline_cones"] = int(m.group(1)) if m else None
-    m = re.search(r"\((\d+) cones? folded\)", res["summary"] or "")
-    res["folded_cones"] = int(m.group(1)) if m else 0
+    # arap-global's summary line (stderr): the pipeline's cone and folded-cone counts.
+    s = common.parse_arap_summary(common.read_text(mdir / f"{tag}.log") + "\n"
+                                  + common.read_text(mdir / f"{tag}.rest.log"))
+    res["summary"] = s["line"] if s else None
+    res["pipeline_cones"] = s["cones"] if s else None
+    res["folded_cones"] = s["folded_cones"] if s else None  # None: unknown (never a silent 0)
+    if s is None:
+        res["summary_problem"] = "no arap-global summary line in make's output: cone and folded-cone counts unknown"
+    elif s["cones"] is None or s["folded_cones"] is None:
+        res["summary_problem"] = ("arap-global's summary line has no " + " and no ".join(
+            k for k in ("cones", "folded_cones") if s[k] is None) + " field (format changed?): shown as –")
     if input_obj is None:
         res["error"] = input_err or "no OBJ input for the evaluator"
         return res
-    ev = evaluate(ctx, objs[0], input_obj, tag, mdir)
+    return scored(res, evaluate(ctx, objs[0], input_obj, tag, mdir))
+
+
+def scored(res: dict, ev: dict) -> dict:
+    """res with the evaluator's verdict ev: ok, or the evaluator's error."""
     res["eval"] = ev
     res["ok"] = ev["ok"]
     if not ev["ok"]:
         res["error"] = ev["error"]
     return res
-
-
-def arap_line(text: str) -> str | None:
-    m = [ln for ln in text.splitlines() if ln.startswith("arap-global:")]
-    return m[-1].strip() if m else None
 
 
 def run_xatlas(ctx, mdir: Path, input_obj: Path | None, packed: bool, input_err: str | None = None) -> dict:
@@ -409,12 +350,7 @@ def run_xatlas(ctx, mdir: Path, input_obj: Path | None, packed: bool, input_err:
         return res
     res["info"] = info
     res["obj"] = str(obj)
-    ev = evaluate(ctx, obj, input_obj, tag, mdir)
-    res["eval"] = ev
-    res["ok"] = ev["ok"]
-    if not ev["ok"]:
-        res["error"] = ev["error"]
-    return res
+    return scored(res, evaluate(ctx, obj, input_obj, tag, mdir))
 
 
 def do_mesh(ctx, item: dict) -> dict:
@@ -430,7 +366,7 @@ def do_mesh(ctx, item: dict) -> dict:
     if not src.exists():
         R["error"] = f"mesh file not found: {src}"
         return R
-    inp, inp_err = obj_input(src, mdir / "input.obj")
+    inp, inp_err = common.obj_for_evaluator(src, mdir / "input.obj")
     log(f"{name}: incflat")
     R["methods"]["ours"] = run_incflat(ctx, mdir, src, inp, "ours", input_err=inp_err)
     log(f"{name}: xatlas")
@@ -444,53 +380,22 @@ def do_mesh(ctx, item: dict) -> dict:
         if not e["mesh"].exists() or not e["cones"].exists():
             R["methods"]["mi"] = {"ok": False, "error": f"external cones missing: {e['mesh']} / {e['cones']}"}
         else:
-            einp, einp_err = (inp, inp_err) if e["mesh"] == src else obj_input(e["mesh"], mdir / "mi-input.obj")
+            einp, einp_err = (inp, inp_err) if e["mesh"] == src else \
+                common.obj_for_evaluator(e["mesh"], mdir / "mi-input.obj")
             log(f"{name}: incflat on MI cones ({e['cones'].name})")
             R["methods"]["mi"] = run_incflat(ctx, mdir, e["mesh"], einp, "mi", cones=e["cones"],
                                              input_err=einp_err)
     return R
 
 
-def obj_input(src: Path, dst: Path) -> tuple[Path | None, str | None]:
-    """The evaluator's --input: the mesh itself if it is OBJ, else an OBJ conversion (OFF)."""
-    suf = src.suffix.lower()
-    if suf == ".obj":
-        return src, None
-    if suf == ".off":
-        try:
-            off_to_obj(src, dst)
-            return dst, None
-        except (OSError, ValueError, IndexError) as e:
-            return None, f"OFF -> OBJ for the evaluator failed: {e}"
-    return None, f"the evaluator needs an OBJ input; no converter for {suf} here"
-
-
 # --- formatting -------------------------------------------------------------------------
 def f(x, nd=4):
-    if x is None:
-        return "–"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, int):
-        return str(x)
-    if not math.isfinite(x):
-        return str(x)
-    if x == 0:
-        return "0"
-    if abs(x) < 1e-3 or abs(x) >= 1e5:
-        return f"{x:.{max(nd - 3, 1)}e}"
-    return f"{x:.{nd}g}"
+    """A number for the tables: nd significant digits, scientific below 1e-3 and from 1e5."""
+    return common.fmt(x, nd, sci_outside=(1e-3, 1e5))
 
 
 def ft(x):
     return "–" if x is None else f"{x:.2f}"
-
-
-def cell(s, width: int | None = None) -> str:
-    s = str(s).replace("\n", " ")
-    if width and len(s) > width:
-        s = s[:width - 1] + "…"
-    return s.replace("|", "\\|")
 
 
 def ev_of(R, m):
@@ -558,7 +463,7 @@ def mesh_md(R, ctx) -> str:
     row("seam max angle dev (rad) / ratio−1 / transl. rel",
         lambda m, r, e: f"{f(e['angle_dev'], 2)} / {f(e['ratio_dev'], 2)} / {f(e['transl_dev'], 2)}")
     row("cones: pipeline (folded) / evaluator", lambda m, r, e: (
-        f"{f(r.get('pipeline_cones'))} ({r.get('folded_cones')}) / {f(e['cones'])}" if m in ("ours", "mi") else
+        f"{f(r.get('pipeline_cones'))} ({f(r.get('folded_cones'))}) / {f(e['cones'])}" if m in ("ours", "mi") else
         f"– / {f(e['cones'])} (not meaningful: not seamless)"))
     row("evaluator cone k histogram (angle = k π/2)", lambda m, r, e: (
         ", ".join(f"k={k}: {v}" for k, v in sorted((e.get("cone_hist") or {}).items(), key=lambda kv: int(kv[0])))
@@ -582,10 +487,12 @@ def mesh_md(R, ctx) -> str:
         r = R["methods"][m]
         if r.get("summary"):
             notes.append(f"{LABEL[m]}: `{r['summary']}`")
+        if r.get("summary_problem"):
+            notes.append(f"{LABEL[m]}: {r['summary_problem']}")
         if r.get("rebuilt"):
             notes.append(f"{LABEL[m]}: cargo relinked a binary during the timed run (twice); its time includes a build.")
         if r.get("build"):
-            notes.append(f"{LABEL[m]}: build {r['build']} (fingerprint of target/{ctx.args.profile}/ executables)")
+            notes.append(f"{LABEL[m]}: build {r['build']} (fingerprint of {rel(bin_dir(ctx))}/ executables)")
         for w in (r.get("eval") or {}).get("warnings") or []:
             notes.append(f"{LABEL[m]}: evaluator warning: {w}")
         if r.get("argv"):
@@ -679,6 +586,8 @@ def summary_md(results: list[dict], ctx, done: bool) -> str:
             if ev.get("warnings"):
                 notes.append(f"{R['name']}, {LABEL[m]}: {len(ev['warnings'])} evaluator warning(s): "
                              + "; ".join(ev["warnings"][:3]))
+            if r.get("summary_problem"):
+                notes.append(f"{R['name']}, {LABEL[m]}: {r['summary_problem']}")
             if r.get("rebuilt"):
                 notes.append(f"{R['name']}, {LABEL[m]}: cargo relinked a binary inside the timed run twice "
                              "(concurrent edits); its time includes a build.")
@@ -688,7 +597,7 @@ def summary_md(results: list[dict], ctx, done: bool) -> str:
                              "chart (given a UV point: degenerate UV triangles).")
             if ev.get("ok") and m in ("ours", "mi") and (ev.get("flipped") or r.get("folded_cones")):
                 notes.append(f"{R['name']}, {LABEL[m]}: {ev['flipped']} flipped triangle(s), "
-                             f"{r.get('folded_cones')} folded cone(s); evaluator: {ev.get('cones')} cones "
+                             f"{f(r.get('folded_cones'))} folded cone(s); evaluator: {ev.get('cones')} cones "
                              f"(pipeline {r.get('pipeline_cones')})"
                              + (f" — `{r['summary']}`" if r.get("summary") else ""))
     builds = {}
@@ -750,8 +659,7 @@ def totals(rs) -> list[str]:
     def col(m, k):
         return [ev_of(R, m)[k] for R in both if ev_of(R, m).get(k) is not None]
 
-    def med(xs):
-        return statistics.median(xs) if xs else None
+    med = common.median
 
     def gmean(xs):
         xs = [v for v in xs if v and v > 0]
@@ -772,14 +680,17 @@ def totals(rs) -> list[str]:
     mirr = sum(R["methods"]["xatlas"]["info"].get("mirrored_charts") or 0 for R in both)
     mirr_f = sum(R["methods"]["xatlas"]["info"].get("mirrored_faces") or 0 for R in both)
     fl_o, fl_x = sum(col("ours", "flipped")), sum(col("xatlas", "flipped"))
+    folded = [R["methods"]["ours"].get("folded_cones") for R in both]  # None: the summary line did not say
+    folded_unknown = sum(1 for v in folded if v is None)
     L += ["| over the meshes where both ran | incflat | xatlas (unmirrored) |", "|---|---|---|",
           f"| median d mean (rescaled) | {f(med(col('ours', 'mean')))} | {f(med(col('xatlas', 'mean')))} |",
           f"| median d area-weighted (rescaled) | {f(med(col('ours', 'aw')))} | {f(med(col('xatlas', 'aw')))} |",
           f"| median raw d mean (incflat, s = 1) | {f(med(col('ours', 'raw_mean')))} | – |",
           f"| total flipped triangles | {fl_o} (on {sum(1 for v in col('ours', 'flipped') if v)} meshes) | "
           f"{fl_x} (excl. {mirr} mirrored charts / {mirr_f} faces) |",
-          f"| total folded cones (incflat's count) | {sum(R['methods']['ours'].get('folded_cones') or 0 for R in both)} "
-          f"(on {sum(1 for R in both if R['methods']['ours'].get('folded_cones'))} meshes) | – |",
+          f"| total folded cones (incflat's count) | {sum(v for v in folded if v)} "
+          f"(on {sum(1 for v in folded if v)} meshes"
+          + (f"; unknown on {folded_unknown}" if folded_unknown else "") + ") | – |",
           f"| meshes with a triangle of UV/3D area < 1e-3 | "
           f"{sum(1 for v in col('ours', 'logdet_min') if v < math.log(1e-3))} / {len(both)} | "
           f"{sum(1 for v in col('xatlas', 'logdet_min') if v < math.log(1e-3))} / {len(both)} |",
@@ -808,14 +719,10 @@ class Ctx:
 
 
 def git_state() -> str:
-    try:
-        h = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                           text=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
-                               capture_output=True, text=True).stdout.strip()
-        return f"`{h}`" + (" with uncommitted changes" if dirty else "") if h else "(unknown commit)"
-    except OSError:
+    g_ = common.git_state()
+    if not g_["git"]:
         return "(git not available)"
+    return f"`{g_['head']}`" + (" with uncommitted changes" if g_["dirty"] else "") if g_["head"] else "(unknown commit)"
 
 
 def main(argv=None) -> int:
@@ -836,6 +743,9 @@ def main(argv=None) -> int:
     ap.add_argument("--eval-dir", default=None, help="evalparam.py and baseline_xatlas.py; default <shared>/eval")
     ap.add_argument("--make", default="make")
     ap.add_argument("--profile", default="release", help="the Makefile's PROFILE (for target/<profile>/)")
+    ap.add_argument("--bin", default=os.environ.get("INCFLAT_BIN") or None,
+                    help="prebuilt stage binaries: make runs them (`make -o build ... BIN=<dir>`) and builds "
+                         "nothing (default: $INCFLAT_BIN; unset: make builds target/<profile>/)")
     ap.add_argument("--timeout", type=float, default=1800, help="seconds per step (default 1800)")
     ap.add_argument("--report-only", action="store_true",
                     help="only rewrite the markdown from <out>/summary.json (no runs)")
@@ -873,7 +783,7 @@ def main(argv=None) -> int:
     except RuntimeError as e:
         print(f"compare: error: {e}", file=sys.stderr)
         return 1
-    index = load_index(Path(args.meshes_dir))
+    index = common.load_index(Path(args.meshes_dir))
     items = select(args, index)
     ctx.git = git_state()
     log(f"{len(items)} mesh(es): {' '.join(i['name'] for i in items)}")

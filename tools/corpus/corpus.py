@@ -49,7 +49,6 @@ import os
 import re
 import resource
 import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -57,9 +56,13 @@ import threading
 import time
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-DEFAULT_MESHES = (REPO / ".." / "shared" / "meshes").resolve()
-DEFAULT_EVAL = (REPO / ".." / "shared" / "eval" / "evalparam.py").resolve()
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import common  # noqa: E402
+from common import REPO  # noqa: E402
+
+DEFAULT_MESHES = common.SHARED / "meshes"
+DEFAULT_EVAL = common.SHARED / "eval" / "evalparam.py"
+DEFAULT_BIN = "target/release"  # the Makefile's BIN (PROFILE=release)
 SMALL_FOLDERS = ("small", "dirty")
 LARGE_FOLDERS = ("large",)
 
@@ -115,23 +118,6 @@ def stage_of_command(line: str, bin_prefix: str):
     return name
 
 
-def kill_group(proc: subprocess.Popen):
-    """SIGTERM the process group (make deletes the target being built), then SIGKILL."""
-    try:
-        os.killpg(proc.pid, signal.SIGTERM)
-    except ProcessLookupError:
-        return
-    try:
-        proc.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        proc.wait()
-    # Stray children that left the group are not ours to hunt; make's own children stay in it.
-
-
 def _no_core():
     """No core files in the repository when a stage crashes."""
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
@@ -141,10 +127,8 @@ def run_streamed(cmd, cwd, timeout):
     """Run cmd in its own process group; returns (rc, [(t, line)], timed_out, wall)."""
     t0 = time.monotonic()
     # Under `make corpus` the parent's MAKEFLAGS (-s, -n, -j, variable overrides) would reach the inner
-    # `make run`; the stage parsing needs the echoed recipes, so the inner make starts clean.
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES")}
-    proc = subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env,
-                            stdin=subprocess.DEVNULL, start_new_session=True, preexec_fn=_no_core)
+    # `make run`; the stage parsing needs the echoed recipes, so the inner make starts clean (common.start).
+    proc = common.start(cmd, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, preexec_fn=_no_core)
     lines = []
 
     def reader():
@@ -153,12 +137,7 @@ def run_streamed(cmd, cwd, timeout):
 
     th = threading.Thread(target=reader, daemon=True)
     th.start()
-    timed_out = False
-    try:
-        proc.wait(timeout=timeout)
-    except subprocess.TimeoutExpired:
-        timed_out = True
-        kill_group(proc)
+    timed_out = common.wait_or_kill(proc, timeout)
     th.join(timeout=30)
     return proc.returncode, lines, timed_out, time.monotonic() - t0
 
@@ -227,106 +206,10 @@ def obj_nonfinite(path: Path):
     return bad, first
 
 
-# --- OFF / PLY to OBJ, for the evaluator's --input (it reads OBJ only) -------------------------------------------
-
-def _off_to_obj(src: Path, dst: Path):
-    toks = []
-    for line in src.read_text(errors="replace").splitlines():
-        line = line.split("#", 1)[0]
-        toks += line.split()
-    if toks and toks[0].upper().endswith("OFF"):
-        toks = toks[1:]
-    nv, nf = int(toks[0]), int(toks[1])
-    p = 3
-    with open(dst, "w") as o:
-        for _ in range(nv):
-            o.write("v %s %s %s\n" % tuple(toks[p:p + 3]))
-            p += 3
-        for _ in range(nf):
-            k = int(toks[p])
-            idx = [int(t) + 1 for t in toks[p + 1:p + 1 + k]]
-            p += 1 + k
-            for j in range(1, k - 1):  # fan, as mesh-io does
-                o.write(f"f {idx[0]} {idx[j]} {idx[j + 1]}\n")
-
-
-def _ply_to_obj(src: Path, dst: Path):
-    import struct
-    data = src.read_bytes()
-    end = data.index(b"end_header") + len(b"end_header")
-    while data[end:end + 1] in (b"\r", b"\n"):
-        end += 1
-    header = data[:end].decode("ascii", "replace").splitlines()
-    fmt, elems = "ascii", []
-    for h in header:
-        t = h.split()
-        if not t:
-            continue
-        if t[0] == "format":
-            fmt = t[1]
-        elif t[0] == "element":
-            elems.append((t[1], int(t[2]), []))
-        elif t[0] == "property":
-            elems[-1][2].append(t[1:])
-    sizes = {"char": "b", "int8": "b", "uchar": "B", "uint8": "B", "short": "h", "int16": "h", "ushort": "H",
-             "uint16": "H", "int": "i", "int32": "i", "uint": "I", "uint32": "I", "float": "f", "float32": "f",
-             "double": "d", "float64": "d"}
-    verts, faces = [], []
-    if fmt == "ascii":
-        toks = data[end:].decode("ascii", "replace").split()
-        p = 0
-
-        def take(_ty):
-            nonlocal p
-            p += 1
-            return toks[p - 1]
-    else:
-        bo = "<" if fmt == "binary_little_endian" else ">"
-        p = end
-
-        def take(ty):
-            nonlocal p
-            c = sizes[ty]
-            v = struct.unpack_from(bo + c, data, p)[0]
-            p += struct.calcsize(c)
-            return v
-    for name, count, props in elems:
-        for _ in range(count):
-            row = {}
-            for pr in props:
-                if pr[0] == "list":
-                    k = int(take(pr[1]))
-                    row[pr[3]] = [int(take(pr[2])) for _ in range(k)]
-                else:
-                    row[pr[1]] = take(pr[0])
-            if name == "vertex":
-                verts.append((row["x"], row["y"], row["z"]))
-            elif name == "face":
-                faces.append(row.get("vertex_indices", row.get("vertex_index", [])))
-    with open(dst, "w") as o:
-        for v in verts:
-            o.write("v %s %s %s\n" % tuple(repr(float(c)) for c in v))
-        for f in faces:
-            for j in range(1, len(f) - 1):
-                o.write(f"f {f[0] + 1} {f[j] + 1} {f[j + 1] + 1}\n")
-
-
 def eval_input(mesh: Path, scratch: Path):
-    """An OBJ the evaluator can read for --input (the mesh itself when it is OBJ), or None."""
-    ext = mesh.suffix.lower()
-    if ext == ".obj":
-        return mesh
-    dst = scratch / (mesh.stem + ".input.obj")
-    try:
-        if ext == ".off":
-            _off_to_obj(mesh, dst)
-        elif ext == ".ply":
-            _ply_to_obj(mesh, dst)
-        else:
-            return None  # glTF: no --input check
-    except Exception:  # noqa: BLE001 - a converter failure only drops the --input check
-        return None
-    return dst
+    """An OBJ the evaluator can read for --input (the mesh itself when it is OBJ), or None
+    (glTF, or a conversion failure: then no --input check)."""
+    return common.obj_for_evaluator(mesh, scratch / (mesh.stem + ".input.obj"))[0]
 
 
 # --- one mesh --------------------------------------------------------------------------------------------------
@@ -463,16 +346,6 @@ def check_partial(res, dir_path: Path, stages, deleted):
         res.setdefault("bugs", []).append("partial output left behind: " + ", ".join(leftover))
 
 
-def inspect_param(inspect_bin: Path, art: Path):
-    r = subprocess.run([str(inspect_bin), "--json", str(art)], capture_output=True, text=True, timeout=300)
-    if r.returncode != 0:
-        return None, f"incflat-inspect exit {r.returncode}: {first_error_line(r.stderr.splitlines())}"
-    try:
-        return json.loads(r.stdout), None
-    except json.JSONDecodeError as e:
-        return None, f"incflat-inspect printed invalid JSON: {e}"
-
-
 def run_eval(evaluator: Path, obj: Path, inp, timeout):
     cmd = ["python3", str(evaluator), str(obj)]
     if inp is not None:
@@ -536,7 +409,7 @@ def check_success(res, dir_path: Path, mesh: Path, args, scratch: Path):
     if tmp_left:
         res.setdefault("bugs", []).append("temporary files left behind: " + ", ".join(tmp_left))
     if (dir_path / "param.art").is_file():
-        doc, err = inspect_param(args.inspect, dir_path / "param.art")
+        doc, err = common.inspect_json(args.inspect, dir_path / "param.art")
         if err:
             problems.append(err)
         else:
@@ -603,7 +476,7 @@ def run_mesh(m, args, scratch: Path):
     for attempt in range(args.retries + 1):
         if not args.keep and dir_path.exists():
             shutil.rmtree(dir_path)
-        cmd = [args.make, "--no-silent", "run", f"MESH={mesh}", f"OUT={out_rel}"]
+        cmd = [args.make, "--no-silent", *args.make_extra, "run", f"MESH={mesh}", f"OUT={out_rel}"]
         rc, lines, timed_out, wall = run_streamed(cmd, REPO, args.timeout)
         stages, build, pre, make_err, deleted = analyse_make(lines, rc, timed_out, args.bin_prefix)
         all_text = "\n".join(l for _, l in lines)
@@ -646,20 +519,11 @@ def run_mesh(m, args, scratch: Path):
 # --- report ----------------------------------------------------------------------------------------------------
 
 def fmt(x, nd=4):
-    if x is None:
-        return "–"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, float):
-        if not math.isfinite(x):
-            return "NaN"
-        return f"{x:.{nd}g}"
-    return str(x)
+    return common.fmt(x, nd, nonfinite="NaN")
 
 
 def md_escape(s: str, limit=220):
-    s = (s or "").replace("|", "\\|").replace("\n", " ")
-    return s if len(s) <= limit else s[:limit - 1] + "…"
+    return common.cell(s, limit)
 
 
 def is_bug(r):
@@ -694,15 +558,9 @@ def quality_flags(r):
 
 
 def git_state():
-    """HEAD and whether the work tree has changes (read-only git commands; None without git)."""
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO, capture_output=True,
-                              text=True, timeout=30).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=REPO,
-                               capture_output=True, text=True, timeout=30).stdout.strip()
-        return {"head": head or None, "modified_files": len(dirty.splitlines()) if dirty else 0}
-    except (OSError, subprocess.SubprocessError):
-        return {"head": None, "modified_files": None}
+    """HEAD and how many tracked files are modified (read-only git commands; None without git)."""
+    g = common.git_state()
+    return {"head": g["head"], "modified_files": g["modified_files"]}
 
 
 def write_reports(rows, args, started, finished, complete):
@@ -798,8 +656,9 @@ def write_reports(rows, args, started, finished, complete):
     (args.out / "CORPUS.md").write_text("\n".join(L))
 
 
-def select(index, args):
-    meshes = index["meshes"]
+def select(index: dict, args):
+    """The meshes to run (index.json entries), from common.load_index's {name: entry}."""
+    meshes = list(index.values())
     if args.only:
         want = [w.strip() for w in args.only.split(",") if w.strip()]
         by = {m["name"]: m for m in meshes}
@@ -838,8 +697,13 @@ def main() -> int:
     ap.add_argument("--retries", type=int, default=2, help="reruns of a mesh on infrastructure trouble")
     ap.add_argument("--keep", action="store_true", help="do not delete a mesh's previous artifacts first")
     ap.add_argument("--make", default="make")
-    ap.add_argument("--bin", default="target/release", help="BIN of the Makefile (for incflat-inspect and echo parsing)")
+    ap.add_argument("--bin", default=os.environ.get("INCFLAT_BIN") or DEFAULT_BIN,
+                    help="the stage binaries (for make, incflat-inspect and echo parsing); another folder than "
+                         f"{DEFAULT_BIN} is taken as prebuilt: make runs with `-o build BIN=<dir>` and builds "
+                         "nothing (default: $INCFLAT_BIN, else %(default)s)")
     args = ap.parse_args()
+    args.bin = args.bin.rstrip("/") or "/"
+    args.make_extra = common.prebuilt_make_args(args.bin) if args.bin != DEFAULT_BIN else []
     args.bin_prefix = args.bin.rstrip("/") + "/"
     args.inspect = (REPO / args.bin / "incflat-inspect") if not Path(args.bin).is_absolute() else Path(args.bin) / "incflat-inspect"
     if not args.out.is_absolute():
@@ -847,13 +711,12 @@ def main() -> int:
     if not (args.meshes / "index.json").is_file():
         print(f"corpus: {args.meshes / 'index.json'} not found; nothing to run", flush=True)
         return 0
-    index = json.loads((args.meshes / "index.json").read_text())
-    sel = select(index, args)
+    sel = select(common.load_index(args.meshes), args)
     print(f"corpus: {len(sel)} meshes, timeout {args.timeout:.0f} s each", flush=True)
 
     # Build once up front, so that the first mesh's time is not a compile (make run checks again, cheaply).
-    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL", "MAKEOVERRIDES")}
-    b = subprocess.run([args.make, "-s", "build"], cwd=REPO, capture_output=True, text=True, env=env)
+    b = subprocess.run([args.make, "-s", *args.make_extra, "build"], cwd=REPO, capture_output=True, text=True,
+                       env=common.child_env())
     if b.returncode != 0:
         print(f"corpus: make build failed:\n{b.stdout}{b.stderr}", file=sys.stderr)
         return 1

@@ -1,6 +1,6 @@
 //! Reading the XFLD artifact and writing the PARM artifact.
 
-use cross_field::SeamChain;
+use discrete_geometry::SeamChain;
 use incflat_artifact::field::v1 as xfld;
 use incflat_artifact::param::v1 as dto;
 use incflat_mesh::{EdgeData, EdgeId, FaceData, ManifoldMesh, VertexId};

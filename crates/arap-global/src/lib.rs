@@ -1,19 +1,16 @@
 //! `arap-global`: the final seamless parametrization (paper section 6).
 //!
-//! [`seamless`] reduces the per-wedge UVs of the cut mesh to a space in which
-//! every seam constraint holds exactly; [`arap`] runs the cross-field (or LSCM)
-//! initialization and the local-global iteration on it; [`metrics`] measures the
-//! result; [`artifact`] reads the XFLD input and writes the PARM artifact.
-//! [`parametrize`] runs them all.
+//! The machinery lives in `incflat_arap` (shared with the integer-grid
+//! stage): the seamless space in which every seam constraint holds exactly,
+//! the cross-field (or LSCM) start, the fold-aware minimization and the
+//! metrics. This crate composes them ([`parametrize`]) and converts its
+//! artifacts ([`artifact`]: XFLD in, PARM out).
 
-pub mod arap;
 pub mod artifact;
-pub mod metrics;
-pub mod seamless;
-mod untangle;
+pub mod stage;
 
-pub use arap::{solve, ArapConfig, ArapError, ArapResult, Init};
-pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
+use incflat_arap::{layout_components, metrics, solve};
+pub use incflat_arap::{ArapConfig, ArapError, ArapResult, Init, SeamlessError, SeamlessSpace, Seams};
 
 use faer::c64;
 use incflat_artifact::param::v1::Metrics;
@@ -66,8 +63,8 @@ pub fn parametrize_with_phi(
 ) -> Result<Parametrization, ParamError> {
     let space = SeamlessSpace::new(mesh, seams)?;
     let mut result = solve(mesh, positions, &space, theta, seams.cones, phi, cfg)?;
-    arap::layout_components(mesh, &space, &mut result.uv);
-    let (distortion, metrics) = metrics::metrics(mesh, positions, &space, seams.k, seams.cones, &result.uv)?;
+    layout_components(mesh, &space, &mut result.uv);
+    let (distortion, metrics) = metrics(mesh, positions, &space, seams.k, seams.cones, &result.uv)?;
     Ok(Parametrization {
         space,
         result,

@@ -3,11 +3,9 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use arap_global::{parametrize_with_phi, ArapConfig, ArapError, ParamError, Seams};
+use arap_global::stage::{run, Files};
+use arap_global::ArapConfig;
 use clap::Parser;
-use incflat_artifact::{cones::Cones, field::Field, mesh::Mesh};
-use incflat_mesh::{VertexData, VertexId};
-use incflat_stage::{note, StageError};
 
 /// Global ARAP parametrization with exact seams (Myles & Zorin, section 6).
 ///
@@ -24,8 +22,9 @@ use incflat_stage::{note, StageError};
 /// summary (mean and area-weighted distortion, fraction below 0.2, max, flips,
 /// folded cones, branch points, min det J, cones, seam length, seam residual). `mesh-io export` turns it into OBJ/GLB.
 ///
-/// Exit codes: 0 success; 1 I/O error; 2 invalid input (bad or mismatched
-/// artifacts, inconsistent seam rotations, invalid config); 3 numerical failure.
+/// Exit codes: 0 success; 1 I/O or internal error (seam rotations that do not
+/// fit together: an inconsistency between our stages); 2 invalid input (bad or
+/// mismatched artifacts, invalid config); 3 numerical failure.
 #[derive(Parser)]
 #[command(version, about, long_about)]
 struct Args {
@@ -52,74 +51,14 @@ struct Args {
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    incflat_stage::run(|| {
+    incflat_stage::run("arap-global", || {
         let cfg: ArapConfig = incflat_stage::load_config(args.config.as_deref())?;
-        let (mesh_art, mesh_input) = incflat_stage::read_input::<Mesh>(&args.mesh, "mesh")?;
-        let digest = mesh_art.payload_digest;
-        let (cone_art, cone_input) = incflat_stage::read_input_for_mesh::<Cones>(&args.cones, "cones", &digest)?;
-        let (field_art, field_input) = incflat_stage::read_input_for_mesh::<Field>(&args.field, "field", &digest)?;
-        let loaded = mesh_io::from_artifact(&mesh_art.payload)
-            .map_err(|e| StageError::input(e).context(format!("loading `{}`", args.mesh.display())))?;
-        let field = arap_global::artifact::from_field(&loaded.mesh, &field_art.payload).map_err(|e| {
-            StageError::input(anyhow::anyhow!(e)).context(format!("loading `{}`", args.field.display()))
-        })?;
-        let cones: Vec<(VertexId, i32)> = cone_art
-            .payload
-            .cones
-            .iter()
-            .map(|c| (VertexId(c.vertex), c.k))
-            .collect();
-        let phi = VertexData::from_vec(cone_art.payload.phi.clone());
-        let p = parametrize_with_phi(
-            &loaded.mesh,
-            &loaded.positions,
-            Seams {
-                seams: &field.seams,
-                k: &field.k,
-                chains: &field.chains,
-                cones: &cones,
-            },
-            &field.theta,
-            Some(&phi),
-            &cfg,
-        )
-        .map_err(|e| match e {
-            ParamError::Seams(_)
-            | ParamError::Arap(ArapError::Config(_) | ArapError::Degenerate { .. } | ArapError::Geometry(_)) => {
-                StageError::input(e)
-            }
-            ParamError::Arap(_) => StageError::numerical(e),
-        })?;
-        let payload = arap_global::artifact::to_payload(&p, cfg.init);
-        let prov = incflat_stage::provenance(
-            "arap-global",
-            env!("CARGO_PKG_VERSION"),
-            &cfg,
-            vec![mesh_input, cone_input, field_input],
-            digest,
-            vec![],
-        );
-        incflat_stage::write_output(&args.output, &prov, &payload)?;
-        let m = &p.metrics;
-        note(&format!(
-            "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
-             {:.1}% below 0.2, {} flipped, {} cones folded, {} branch points, min det J {:.2e}; {} cones, {} seam edges, seam residual {:.1e}",
-            p.result.iterations,
-            if p.result.converged { "converged" } else { "not converged" },
-            arap_global::arap::iterations_within(&p.result.energy_history, 0.01),
-            m.energy,
-            m.mean_distortion,
-            m.area_weighted_distortion,
-            m.max_distortion,
-            100.0 * m.fraction_below_0_2,
-            m.flipped,
-            m.folded_cones,
-            m.branch_points,
-            m.min_det,
-            m.n_cones,
-            m.n_seam_edges,
-            m.max_seam_residual
-        ));
-        Ok(())
+        let files = Files {
+            mesh: &args.mesh,
+            cones: &args.cones,
+            field: &args.field,
+            output: &args.output,
+        };
+        run(&files, &cfg)
     })
 }

@@ -16,7 +16,9 @@ fn inputs(fixture: &str, dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
     let (c, mesh_payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let digest = incflat_artifact::payload_digest(&mesh_payload).unwrap();
-    let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], digest, vec![]);
+    let mut run = incflat_stage::Run::new("test", "0");
+    run.set_mesh_digest(digest);
+    let prov = run.provenance(&incflat_stage::NoConfig {}).unwrap();
     let m = dir.join(format!("{fixture}.mesh.art"));
     incflat_artifact::write_artifact(&m, &prov, &mesh_payload).unwrap();
     let p = incflat_mesh::VertexData::from_vec(c.positions.clone());
@@ -112,8 +114,21 @@ fn rejects_inconsistent_seam_rotations_naming_the_element() {
     let bad = dir.path().join("bad.field.art");
     incflat_artifact::write_artifact(&bad, &art.provenance, &art.payload).unwrap();
     let out = dir.path().join("x.art");
+    // Written by our cross-field: an inconsistency between our stages, a bug
+    // of ours (exit 1), never the user's invalid input.
+    art.provenance.producer = "cross-field".into();
+    incflat_artifact::write_artifact(&bad, &art.provenance, &art.payload).unwrap();
+    let (code, err) = run(&m, &k, &bad, &out, None);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("seam chain") || err.contains("around v"), "{err}");
+    assert!(err.contains("not a problem with your input"), "{err}");
+    assert!(!out.exists());
+    // Written by another program (a swapped-in stage): its invalid input (exit 2).
+    art.provenance.producer = "my-field-tool".into();
+    incflat_artifact::write_artifact(&bad, &art.provenance, &art.payload).unwrap();
     let (code, err) = run(&m, &k, &bad, &out, None);
     assert_eq!(code, 2, "{err}");
+    assert!(err.contains("written by `my-field-tool`"), "{err}");
     assert!(err.contains("seam chain") || err.contains("around v"), "{err}");
     assert!(!out.exists());
 }

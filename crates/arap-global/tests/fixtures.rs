@@ -6,8 +6,9 @@
 
 mod common;
 
-use arap_global::{metrics::cone_angle_errors, ArapConfig};
+use arap_global::ArapConfig;
 use common::{greedy_cones, load, pipeline_cones, run, setup};
+use incflat_arap::cone_angle_errors;
 
 #[test]
 fn every_clean_fixture_is_seamless_with_monotone_energy() {
@@ -25,7 +26,7 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
             &p,
             &s,
             &ArapConfig {
-                method: arap_global::arap::Method::LocalGlobal,
+                method: incflat_arap::Method::LocalGlobal,
                 ..ArapConfig::default()
             },
         );
@@ -68,7 +69,7 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
         if fx.file == "tetrahedron.obj" {
             assert_eq!(cones.len(), 4);
             assert!(cones.iter().all(|c| c.1 == 2), "{cones:?}");
-            assert!(matches!(r.space.pins()[0], arap_global::Unknown::Translation(_)));
+            assert!(matches!(r.space.pins()[0], incflat_arap::Unknown::Translation(_)));
             assert!(mt.max_distortion < 1e-9, "the tetrahedron unfolds exactly: {mt:?}");
         }
     }
@@ -131,7 +132,7 @@ fn cone_fans_of_torus_4k_do_not_fold() {
     let (m, p) = (c.mesh, incflat_mesh::VertexData::from_vec(c.positions));
     let s = setup(&m, &p, greedy_cones(&m, &p));
     let lg = ArapConfig {
-        method: arap_global::arap::Method::LocalGlobal,
+        method: incflat_arap::Method::LocalGlobal,
         ..ArapConfig::default()
     };
     let plain = run(

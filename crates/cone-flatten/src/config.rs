@@ -1,17 +1,7 @@
 //! Configuration of the flattening loop (recorded in the artifact's provenance).
 
+use incflat_solver::SolverChoice;
 use serde::{Deserialize, Serialize};
-
-/// Which constrained solver runs the loop.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum SolverChoice {
-    /// Fixed-pattern KKT factorization with bordered (Schur complement) updates.
-    #[default]
-    Incremental,
-    /// A fresh factorization of the reduced KKT system at every solve (the reference).
-    Naive,
-}
 
 /// Options of [`crate::flatten`]. Angles in radians.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -57,7 +47,7 @@ impl Default for FlattenConfig {
             increment: std::f64::consts::PI / 200.0,
             max_candidates: None,
             dipole_rule: true,
-            cluster_threshold: None,
+            cluster_threshold: Some(std::f64::consts::FRAC_PI_2),
             saturation: Some(std::f64::consts::FRAC_PI_2),
             saturation_value: std::f64::consts::FRAC_PI_2,
             min_candidate: Some(std::f64::consts::FRAC_PI_4),

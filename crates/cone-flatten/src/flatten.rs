@@ -18,9 +18,8 @@
 use std::time::Instant;
 
 use crate::config::FlattenConfig;
-use crate::problem::LocalProblem;
-use crate::solver::{ConstrainedSolver, FreeRhs, RefactorReason, SolveStats};
 use crate::{FlattenError, SolverChoice, StepRecord};
+use incflat_solver::{ConstrainedSolver, FreeRhs, LocalProblem, RefactorReason, SolveStats};
 
 /// The outcome on one component, in local numbering.
 pub(crate) struct ComponentOutcome {

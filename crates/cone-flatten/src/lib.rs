@@ -16,7 +16,7 @@
 //!   `Omega`. The minimizer is `phi = D^-1 L_Omega^T mu` with
 //!   `(L_Omega D^-1 L_Omega^T) mu = -K_Omega` (Appendix A); we solve the
 //!   equivalent saddle-point system instead, which is well conditioned (see
-//!   [`solver`]). Boundary vertices are never constrained: their curvature stays
+//!   `incflat_solver`). Boundary vertices are never constrained: their curvature stays
 //!   free and absorbs what the interior sheds.
 //! - Loop: `eps = eps0`; repeat { add every unflattened interior vertex with
 //!   `|kappa_i| < eps` to `Omega`; re-solve; `eps += increment` } until no two
@@ -50,8 +50,9 @@
 //! 4. **weak candidates**: the loop does not stop while a free candidate is
 //!    weaker than `pi/4` (it would round to `k = 0`): the threshold keeps rising.
 //!
-//! An optional cluster rule (`cluster_threshold`, off by default) resolves
-//! clusters of adjacent candidates by a maximal independent set.
+//! A fifth rule, the cluster rule (`cluster_threshold`, from `eps = pi/2` on by
+//! default), resolves clusters of adjacent candidates by a maximal
+//! independent set.
 //! Measured on the shared meshes (see BENCHMARKS.md): every candidate ends at
 //! `|kappa| <= pi/2` with final thresholds 0.64 to 0.97; fandisk gets 31
 //! candidates (paper: 28 cones), elephant 135 (paper: 118), where the literal
@@ -62,10 +63,10 @@
 pub mod artifact;
 mod config;
 mod flatten;
-pub mod problem;
-pub mod solver;
+pub mod stage;
 
-pub use config::{FlattenConfig, SolverChoice};
+pub use config::FlattenConfig;
+pub use incflat_solver::SolverChoice;
 
 use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
 
@@ -77,7 +78,10 @@ pub enum FlattenError {
     Geometry(#[from] discrete_geometry::GeometryError),
     /// A constrained solve failed.
     #[error("component {component}: {source}")]
-    Solve { component: u32, source: solver::SolveError },
+    Solve {
+        component: u32,
+        source: incflat_solver::SolveError,
+    },
     /// The threshold passed `max_threshold` before the candidates were isolated.
     #[error("component {component}: the curvature threshold reached {eps:.3} rad with {unflattened} unflattened vertices still adjacent (runaway; see the safeguards)")]
     Runaway {
@@ -206,8 +210,9 @@ pub fn flatten_with_progress(
     }
     let geom = discrete_geometry::Geometry::mollified(mesh, positions)?;
     let weights = geom.cotan_weights()?;
-    let problems = problem::local_problems(mesh, weights, geom.vertex_areas_barycentric(), geom.vertex_curvatures())
-        .map_err(|e| FlattenError::Problem(e.to_string()))?;
+    let problems =
+        incflat_solver::local_problems(mesh, weights, geom.vertex_areas_barycentric(), geom.vertex_curvatures())
+            .map_err(|e| FlattenError::Problem(e.to_string()))?;
     let mut phi = VertexData::from_elem(0.0, mesh.n_vertices());
     let mut curvature = VertexData::from_elem(0.0, mesh.n_vertices());
     let mut candidates = Vec::new();

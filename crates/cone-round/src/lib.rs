@@ -10,6 +10,7 @@ pub mod import;
 pub mod metric;
 pub mod relocate;
 pub mod round;
+pub mod stage;
 
 pub use round::{
     metric_for_cones, round_candidates, round_loops, ComponentCones, HolonomyMetric, LoopRounding, RoundConfig,

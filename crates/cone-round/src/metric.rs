@@ -19,9 +19,9 @@
 //! candidate (nothing to pin), for no candidates at all (nothing to round), and
 //! if the free-candidate problem cannot be set up.
 
-use cone_flatten::problem::LocalProblem;
-use cone_flatten::solver::{ConstrainedSolver, EnergyForm, FreeRhs};
-use cone_flatten::SolverChoice;
+use incflat_solver::LocalProblem;
+use incflat_solver::SolverChoice;
+use incflat_solver::{ConstrainedSolver, EnergyForm, FreeRhs};
 
 use crate::round::{solve_step, RoundError};
 
@@ -60,7 +60,7 @@ pub struct FormMetric {
     kappa: Vec<f64>,
 }
 
-fn solve_err(component: u32) -> impl Fn(cone_flatten::solver::SolveError) -> RoundError {
+fn solve_err(component: u32) -> impl Fn(incflat_solver::SolveError) -> RoundError {
     move |source| RoundError::Solve { component, source }
 }
 

@@ -63,8 +63,8 @@ use std::collections::{HashMap, VecDeque};
 use std::f64::consts::FRAC_PI_2;
 use std::rc::Rc;
 
-use cone_flatten::problem::LocalProblem;
-use cone_flatten::solver::{Column, EnergyForm};
+use incflat_solver::LocalProblem;
+use incflat_solver::{Column, EnergyForm};
 
 use crate::round::RoundError;
 

@@ -32,11 +32,11 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use cone_flatten::problem::{local_problems, LocalProblem};
-use cone_flatten::solver::{ConstrainedSolver, EnergyForm, SolveError};
-use cone_flatten::SolverChoice;
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
+use incflat_solver::SolverChoice;
+use incflat_solver::{local_problems, LocalProblem};
+use incflat_solver::{ConstrainedSolver, EnergyForm, SolveError};
 
 use crate::metric::Metric;
 use crate::relocate::{relocate_or_keep, Limits};

@@ -14,7 +14,9 @@ fn inputs(fixture: &str, dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
     let (c, mesh_payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let digest = incflat_artifact::payload_digest(&mesh_payload).unwrap();
-    let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], digest, vec![]);
+    let mut run = incflat_stage::Run::new("test", "0");
+    run.set_mesh_digest(digest);
+    let prov = run.provenance(&incflat_stage::NoConfig {}).unwrap();
     let m = dir.join("mesh.art");
     incflat_artifact::write_artifact(&m, &prov, &mesh_payload).unwrap();
     let positions = VertexData::from_vec(c.positions.clone());

@@ -6,10 +6,10 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use cone_flatten::problem::local_problems;
-use cone_flatten::SolverChoice;
 use cone_round::metric::Metric;
 use discrete_geometry::Geometry;
+use incflat_solver::local_problems;
+use incflat_solver::SolverChoice;
 
 #[test]
 fn free_candidate_problem_matches_a_solve_per_step() {

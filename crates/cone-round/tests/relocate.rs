@@ -6,13 +6,13 @@
 
 use std::f64::consts::FRAC_PI_2;
 
-use cone_flatten::problem::{local_problems, LocalProblem};
-use cone_flatten::solver::EnergyForm;
 use cone_flatten::{flatten, FlattenConfig, SolverChoice};
 use cone_round::relocate::{relocate_component, relocate_component_with, relocate_or_keep, Limits, Relocation};
 use cone_round::{metric_for_cones, round_candidates, RoundConfig};
 use discrete_geometry::Geometry;
 use incflat_mesh::{ManifoldMesh, VertexData, VertexId};
+use incflat_solver::EnergyForm;
+use incflat_solver::{local_problems, LocalProblem};
 
 fn mesh_of(t: &incflat_testkit::Mesh) -> (ManifoldMesh, VertexData<[f64; 3]>) {
     (

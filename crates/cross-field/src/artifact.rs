@@ -3,7 +3,8 @@
 use incflat_artifact::field::v1 as dto;
 use incflat_mesh::ManifoldMesh;
 
-use crate::{CrossField, SeamChain, SeamRotations};
+use crate::{CrossField, SeamRotations};
+use discrete_geometry::SeamChain;
 
 /// The XFLD payload.
 pub fn to_payload(mesh: &ManifoldMesh, seams: &SeamRotations, chains: &[SeamChain], field: &CrossField) -> dto::Field {

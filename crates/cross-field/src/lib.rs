@@ -6,6 +6,7 @@ pub mod artifact;
 
 pub mod field;
 pub mod seams;
+pub mod stage;
 
 pub use field::{cross_field, transport_angles, CrossField, FieldError};
-pub use seams::{seam_chains, seam_rotations, SeamChain, SeamError, SeamRotations};
+pub use seams::{seam_rotations, SeamError, SeamRotations};

@@ -186,7 +186,7 @@ fn seam_chains_cover_every_seam_edge_once() {
             .collect();
         let tc = tree_cotree(&m, g.edge_lengths());
         let seams = discrete_geometry::cut_graph(&m, &tc, &cones);
-        let chains = cross_field::seam_chains(&m, &seams, &cones);
+        let chains = discrete_geometry::seam_chains(&m, &seams, &cones);
         let mut count = vec![0; m.n_edges()];
         for c in &chains {
             assert_eq!(c.vertices.len(), c.edges.len() + 1, "{file}");

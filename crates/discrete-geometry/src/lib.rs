@@ -18,6 +18,7 @@
 //! - [`holonomy`]: the discrete holonomy angle of a closed chain of faces (paper eq. 2).
 //! - [`cut`]: the cut graph (seams) that opens every component into a disk, and
 //!   the topology of the resulting cut mesh (wedges).
+//! - [`seams`]: the seams split into chains (constant transition along each).
 //!
 //! Nothing here reads files or prints.
 
@@ -28,6 +29,8 @@ pub mod geometry;
 pub mod holonomy;
 pub mod laplacian;
 pub mod ordering;
+pub mod seams;
+pub mod stage;
 pub mod tree_cotree;
 pub mod vec3;
 
@@ -42,4 +45,5 @@ pub use geometry::{
 pub use holonomy::chain_holonomy;
 pub use laplacian::{apply_laplacian, cotan_laplacian, mass_matrix};
 pub use ordering::{nested_dissection, OrderingError};
+pub use seams::{seam_chains, SeamChain};
 pub use tree_cotree::{tree_cotree, EdgeClass, TreeCotree, TreeCotreeError};

@@ -17,7 +17,9 @@ fn mesh_artifact(fixture: &str, out: &Path) {
     let read = mesh_io::input::read_path(&incflat_testkit::fixtures_dir().join(fixture)).unwrap();
     let (_, payload) = mesh_io::import(&read, fixture, &mesh_io::CleanOptions::default()).unwrap();
     let d = incflat_artifact::payload_digest(&payload).unwrap();
-    let prov = incflat_stage::provenance("test", "0", &incflat_stage::NoConfig {}, vec![], d, vec![]);
+    let mut run = incflat_stage::Run::new("test", "0");
+    run.set_mesh_digest(d);
+    let prov = run.provenance(&incflat_stage::NoConfig {}).unwrap();
     incflat_artifact::write_artifact(out, &prov, &payload).unwrap();
 }
 

@@ -12,9 +12,11 @@ pub mod obj;
 pub mod off;
 pub mod ply;
 pub mod raw;
+pub mod stage;
 pub mod write_glb;
 pub mod write_obj;
 
 pub use clean::{clean, CleanOptions, Cleaned, Finding, MeshError};
 pub use convert::{from_artifact, import, to_artifact, LoadError, LoadedMesh};
 pub use raw::{InputFormat, RawMesh, ReadError};
+pub use stage::read_mesh;

@@ -40,7 +40,7 @@ pub(crate) fn pipeline(
     let seams = cross_field::seam_rotations(&c.mesh, &tc, &gens, &r.cones, &loop_k).unwrap();
     let field = cross_field::cross_field(&c.mesh, &positions, &tc, &gens, &seams, &r.cones, &loop_k).unwrap();
     let cone_v: Vec<_> = r.cones.iter().map(|c| c.0).collect();
-    let chains = cross_field::seam_chains(&c.mesh, &seams.seams, &cone_v);
+    let chains = discrete_geometry::seam_chains(&c.mesh, &seams.seams, &cone_v);
     let p = arap_global::parametrize_with_phi(
         &c.mesh,
         &positions,

@@ -33,9 +33,8 @@ fn summarize<P: Payload + Summary>(bytes: &[u8]) -> Result<Vec<(String, Value)>,
 
 fn main() -> ExitCode {
     let args = Args::parse();
-    incflat_stage::run(|| {
-        let bytes = std::fs::read(&args.artifact)
-            .map_err(|e| StageError::other(e).context(format!("cannot read `{}`", args.artifact.display())))?;
+    incflat_stage::run("incflat-inspect", || {
+        let bytes = incflat_stage::read_file(&args.artifact)?;
         let env =
             read_envelope(&bytes).map_err(|e| StageError::from(e).context(format!("`{}`", args.artifact.display())))?;
         let summary = match env.kind {
@@ -75,7 +74,7 @@ fn main() -> ExitCode {
             "summary": Value::Object(summary.iter().cloned().collect()),
         });
         let text = if args.json {
-            serde_json::to_string_pretty(&doc).map_err(StageError::other)?
+            serde_json::to_string_pretty(&doc).map_err(StageError::internal)?
         } else {
             render_text(&doc, &summary)
         };

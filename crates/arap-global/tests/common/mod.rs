@@ -5,8 +5,9 @@
 use std::f64::consts::FRAC_PI_2;
 
 use arap_global::{parametrize_with_phi, ArapConfig, Parametrization, Seams};
-use cross_field::{cross_field, seam_chains, seam_rotations, SeamChain, SeamRotations};
+use cross_field::{cross_field, seam_rotations, SeamRotations};
 use discrete_geometry::{generator_loops, tree_cotree, Geometry};
+use discrete_geometry::{seam_chains, SeamChain};
 use incflat_mesh::{FaceData, ManifoldMesh, VertexData, VertexId};
 
 pub fn load(file: &str) -> (ManifoldMesh, VertexData<[f64; 3]>) {

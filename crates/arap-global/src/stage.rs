@@ -1,0 +1,120 @@
+//! The `arap-global` binary's glue (the only module here that reads or writes
+//! files, through `incflat-stage`): MESH + CONE + XFLD in, PARM out; and the
+//! exit-code class of [`ParamError`].
+
+use std::path::Path;
+
+use incflat_arap::{ArapConfig, ArapError, SeamlessError};
+use incflat_artifact::{cones::Cones, field::Field};
+use incflat_mesh::VertexData;
+use incflat_stage::{blame_producer, note, Failing, Failure, Run, StageError};
+
+use crate::{parametrize_with_phi, ParamError, Seams};
+
+impl Failing for ParamError {
+    fn failure(&self) -> Failure {
+        match self {
+            ParamError::Seams(e) => seamless_failure(e),
+            ParamError::Arap(e) => arap_failure(e),
+        }
+    }
+}
+
+/// The class of a seamless-space error: a seam array that does not fit the
+/// mesh is a malformed XFLD artifact; rotations or translations that do not
+/// fit together come from cross-field, which verified them: our bug.
+pub fn seamless_failure(e: &SeamlessError) -> Failure {
+    match e {
+        SeamlessError::BadInput(_) => Failure::InvalidInput,
+        SeamlessError::ChainRotation { .. }
+        | SeamlessError::Holonomy { .. }
+        | SeamlessError::Translations { .. }
+        | SeamlessError::Gauge { .. } => Failure::Internal,
+    }
+}
+
+/// The class of an ARAP error.
+pub fn arap_failure(e: &ArapError) -> Failure {
+    match e {
+        ArapError::Config(_) => Failure::InvalidInput,
+        ArapError::Geometry(g) => g.failure(),
+        // The mollified metric has no zero-area frame on valid input; the
+        // factorization and the iteration failed on valid input.
+        ArapError::Degenerate { .. } | ArapError::Factorization(_) | ArapError::NonFinite { .. } => Failure::Numerical,
+    }
+}
+
+/// The files of one run.
+pub struct Files<'a> {
+    /// The MESH artifact.
+    pub mesh: &'a Path,
+    /// The CONE artifact of the same mesh.
+    pub cones: &'a Path,
+    /// The XFLD artifact of the same mesh.
+    pub field: &'a Path,
+    /// The PARM artifact to write.
+    pub output: &'a Path,
+}
+
+/// Global ARAP with exact seams under `cfg`; writes the PARM artifact.
+pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
+    let mut run = Run::new("arap-global", env!("CARGO_PKG_VERSION"));
+    let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
+    let cone_art = run.input::<Cones>(files.cones, "cones")?;
+    let field_art = run.input::<Field>(files.field, "field")?;
+    let field = crate::artifact::from_field(&loaded.mesh, &field_art.payload)
+        .map_err(|e| StageError::input(anyhow::anyhow!(e)).context(format!("loading `{}`", files.field.display())))?;
+    let cones = mesh_io::stage::cone_list(&cone_art.payload);
+    let phi = VertexData::from_vec(cone_art.payload.phi.clone());
+    let seams = Seams {
+        seams: &field.seams,
+        k: &field.k,
+        chains: &field.chains,
+        cones: &cones,
+    };
+    let p = parametrize_with_phi(&loaded.mesh, &loaded.positions, seams, &field.theta, Some(&phi), cfg)
+        .map_err(|e| blame_producer(e.into(), "XFLD", &field_art.provenance.producer, &["cross-field"]))?;
+    let payload = crate::artifact::to_payload(&p, cfg.init);
+    run.write(files.output, cfg, &payload)?;
+    let m = &p.metrics;
+    note(&format!(
+        "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
+         {:.1}% below 0.2, {} flipped, {} cones folded, {} branch points, min det J {:.2e}; {} cones, {} seam edges, seam residual {:.1e}",
+        p.result.iterations,
+        if p.result.converged { "converged" } else { "not converged" },
+        incflat_arap::iterations_within(&p.result.energy_history, 0.01),
+        m.energy,
+        m.mean_distortion,
+        m.area_weighted_distortion,
+        m.max_distortion,
+        100.0 * m.fraction_below_0_2,
+        m.flipped,
+        m.folded_cones,
+        m.branch_points,
+        m.min_det,
+        m.n_cones,
+        m.n_seam_edges,
+        m.max_seam_residual
+    ));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use incflat_mesh::VertexId;
+
+    /// Seam data that does not fit together is our bug, not exit code 2; a
+    /// failed factorization is numerical.
+    #[test]
+    fn internal_failures_are_not_invalid_input() {
+        let e = ParamError::Seams(SeamlessError::Translations { vertex: VertexId(4) });
+        assert_eq!(e.failure(), Failure::Internal);
+        let e = ParamError::Seams(SeamlessError::BadInput("x".into()));
+        assert_eq!(e.failure(), Failure::InvalidInput);
+        let e = ParamError::Arap(ArapError::Factorization("x".into()));
+        assert_eq!(e.failure(), Failure::Numerical);
+        let e = ParamError::Arap(ArapError::Config("x".into()));
+        assert_eq!(e.failure(), Failure::InvalidInput);
+    }
+}

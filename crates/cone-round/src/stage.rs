@@ -1,0 +1,227 @@
+//! The `cone-round` binary's glue (the only module here that reads or writes
+//! files, through `incflat-stage`): `round` (CAND in) and `import` (a cone
+//! file in) write the CONE artifact, `export` writes a JSON cone file; and the
+//! exit-code class of every error of this crate.
+
+use std::path::Path;
+
+use incflat_artifact::{candidates::Candidates, cones::Cones, geometry::Geometry};
+use incflat_mesh::{VertexData, VertexId};
+use incflat_stage::{note, Failing, Failure, Run, StageError};
+
+use crate::import::{detect_source, import_cones, ImportError};
+use crate::{metric_for_cones, round_candidates, round_loops, HolonomyMetric, RoundConfig, RoundError, RoundedCones};
+
+impl Failing for RoundError {
+    fn failure(&self) -> Failure {
+        match self {
+            RoundError::Geometry(e) => e.failure(),
+            RoundError::Solve { source, .. } if source.is_breakdown() => Failure::Numerical,
+            RoundError::Solve { .. } => Failure::Internal,
+            // A CAND artifact's candidates come from cone-flatten, and imported
+            // cones are checked at import: either failing here is our bug.
+            RoundError::BadCandidate { .. } | RoundError::GaussBonnet { .. } | RoundError::Internal(_) => {
+                Failure::Internal
+            }
+            // The rounding or its metric broke down on valid input.
+            RoundError::ConeTooLarge { .. } | RoundError::Metric(_) => Failure::Numerical,
+            // Artifacts that do not fit their mesh.
+            RoundError::PhiLength { .. } | RoundError::Chain { .. } => Failure::InvalidInput,
+        }
+    }
+}
+
+impl Failing for ImportError {
+    /// Every import error is about the user's cone file.
+    fn failure(&self) -> Failure {
+        Failure::InvalidInput
+    }
+}
+
+/// The files every CONE-writing subcommand takes.
+pub struct Files<'a> {
+    /// The MESH artifact.
+    pub mesh: &'a Path,
+    /// The GEOM artifact of the same mesh.
+    pub geometry: &'a Path,
+    /// The CONE artifact to write.
+    pub output: &'a Path,
+}
+
+/// Where the cones come from.
+pub enum Source<'a> {
+    /// A CAND artifact (greedy rounding and relocation).
+    Candidates(&'a Path),
+    /// A cone file of another method (our JSON, `_Th_hat`, `.sings`, `.rawfield`).
+    File(&'a Path),
+}
+
+/// `cone-round round` and `cone-round import`.
+pub fn run(files: &Files<'_>, source: Source<'_>, cfg: &RoundConfig) -> Result<(), StageError> {
+    let mut run = Run::new("cone-round", env!("CARGO_PKG_VERSION"));
+    let (mesh_art, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
+    let geom_art = run.input::<Geometry>(files.geometry, "geometry")?;
+    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, &geom_art.payload)
+        .map_err(|e| StageError::of(e, format!("loading `{}`", files.geometry.display())))?;
+    let (origin, rounded): (String, RoundedCones) = match source {
+        Source::Candidates(path) => {
+            let cand = run.input::<Candidates>(path, "candidates")?;
+            if cand.payload.phi.len() != loaded.mesh.n_vertices() {
+                return Err(StageError::input(anyhow::anyhow!(
+                    "the CAND artifact's phi does not match the mesh"
+                )));
+            }
+            let ids: Vec<VertexId> = cand.payload.candidates.iter().map(|c| VertexId(c.vertex)).collect();
+            let phi0 = VertexData::from_vec(cand.payload.phi.clone());
+            (
+                "rounding".into(),
+                round_candidates(&loaded.mesh, &loaded.positions, &ids, &phi0, cfg)?,
+            )
+        }
+        Source::File(path) => {
+            let kind = detect_source(&incflat_stage::base_name(path)).ok_or_else(|| {
+                StageError::input(anyhow::anyhow!(
+                    "cannot tell the format of `{}`: use *.json, *_Th_hat, *.sings or *.rawfield",
+                    path.display()
+                ))
+            })?;
+            let bytes = incflat_stage::read_file(path)?;
+            run.file_input("cones", path, incflat_artifact::sha256(&bytes));
+            let imported = import_cones(
+                &bytes,
+                kind,
+                &loaded.mesh,
+                &loaded.positions,
+                &mesh_art.payload.vertex_of_input,
+            )
+            .map_err(|e| StageError::of(e, format!("importing `{}`", path.display())))?;
+            for n in &imported.notes {
+                note(&format!("cone-round import: {n}"));
+            }
+            let r = metric_for_cones(&loaded.mesh, &loaded.positions, &imported.cones, cfg)?;
+            (format!("import:{}", kind.name()), r)
+        }
+    };
+    let (loops, metric) = round_loops(&loaded.mesh, &loaded.positions, &rounded.phi, &stored.generators)?;
+    for d in diagnostics(&rounded, metric) {
+        note(&format!("cone-round: {d}"));
+        run.diagnose(d);
+    }
+    let payload = crate::artifact::to_payload(&origin, &rounded, &loops);
+    run.write(files.output, cfg, &payload)?;
+    note(&summary(&origin, &payload));
+    Ok(())
+}
+
+/// The provenance diagnostics: the holonomy metric, and per component the
+/// relocation's moves and notes.
+fn diagnostics(rounded: &RoundedCones, metric: HolonomyMetric) -> Vec<String> {
+    let mut out: Vec<String> = match metric {
+        HolonomyMetric::ScaledLengths => vec![],
+        HolonomyMetric::Linearized => vec![
+            "loop holonomies use the linearized angles: the scaled edge lengths violate the triangle inequality".into(),
+        ],
+    };
+    let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
+    for (i, c) in rounded.components.iter().enumerate() {
+        if let Some(r) = &c.relocation {
+            out.push(format!(
+                "component {i}: relocation: {} in {} ({} in {}, {} recomputed), energy {:.6e} -> {:.6e}",
+                plural(r.moves, "move"),
+                plural(r.sweeps, "sweep"),
+                plural(r.columns, "column"),
+                plural(r.batches, "batch").replace("batchs", "batches"),
+                r.recomputed,
+                r.energy_before,
+                r.energy_after
+            ));
+        }
+        for w in &c.relocation_notes {
+            out.push(format!("component {i}: relocation: {w}"));
+        }
+    }
+    out
+}
+
+fn summary(origin: &str, payload: &incflat_artifact::cones::v1::Cones) -> String {
+    let mut s = format!("cone-round ({origin}): {} cones", payload.cones.len());
+    for (i, c) in payload.components.iter().enumerate().take(20) {
+        s += &format!(
+            "\n  component {i}: {} cones, sum k = {} (4 chi = {}, boundary loops {}), energy {:.6e}",
+            c.n_cones, c.sum_k, c.four_chi, c.n_boundary_loops, c.energy
+        );
+    }
+    if !payload.loops.is_empty() {
+        let ks: Vec<String> = payload.loops.iter().map(|l| format!("{}", l.k)).collect();
+        s += &format!("\n  loop holonomies (multiples of pi/2): [{}]", ks.join(", "));
+    }
+    s
+}
+
+/// `cone-round export`: a CONE artifact's cones as our JSON cone file (input-file vertex indices).
+pub fn export(mesh: &Path, cones: &Path, output: &Path) -> Result<(), StageError> {
+    let mut run = Run::new("cone-round", env!("CARGO_PKG_VERSION"));
+    let mesh_art = run.mesh(mesh)?;
+    let cone_art = run.input::<Cones>(cones, "cones")?;
+    let m = &mesh_art.payload;
+    let mut list = Vec::with_capacity(cone_art.payload.cones.len());
+    for c in &cone_art.payload.cones {
+        if c.vertex as usize >= m.input_vertex.len() {
+            return Err(StageError::input(anyhow::anyhow!(
+                "`{}`: cone vertex {} is out of range (the mesh has {} vertices)",
+                cones.display(),
+                c.vertex,
+                m.input_vertex.len()
+            )));
+        }
+        list.push((VertexId(c.vertex), c.k));
+    }
+    let text = crate::import::cones_to_json(&list, &m.input_vertex, m.vertex_of_input.len(), m.faces.len());
+    incflat_stage::write_file(output, text.as_bytes())?;
+    note(&format!(
+        "cone-round export: {} cones -> {}",
+        list.len(),
+        output.display()
+    ));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use incflat_solver::SolveError;
+
+    /// Failures of ours are never exit code 2.
+    #[test]
+    fn internal_failures_are_not_invalid_input() {
+        let ours = [
+            RoundError::Internal("x".into()),
+            RoundError::BadCandidate {
+                vertex: VertexId(0),
+                why: "listed twice",
+            },
+            RoundError::GaussBonnet {
+                component: 0,
+                chi: 2,
+                sum_k: 7,
+            },
+            RoundError::Solve {
+                component: 0,
+                source: SolveError::NotConstrainable { vertex: 3 },
+            },
+        ];
+        for e in ours {
+            assert_eq!(e.failure(), Failure::Internal, "{e}");
+        }
+        let solve = RoundError::Solve {
+            component: 0,
+            source: SolveError::Factorization("x".into()),
+        };
+        assert_eq!(solve.failure(), Failure::Numerical);
+        let k = RoundError::ConeTooLarge {
+            vertex: VertexId(0),
+            k: 4,
+        };
+        assert_eq!(k.failure(), Failure::Numerical);
+    }
+}

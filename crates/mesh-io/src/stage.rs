@@ -1,0 +1,229 @@
+//! What the stage binaries share about meshes: the exit-code class of every
+//! mesh-io error, reading the MESH artifact back into a mesh, the cone list of
+//! a CONE artifact, and the glue of the `mesh-io` binary.
+
+use std::path::Path;
+
+use incflat_artifact::{mesh::v2 as dto, mesh::Mesh, param::Param, payload_digest, Artifact};
+use incflat_stage::{base_name, note, Failing, Failure, Run, StageError};
+
+use crate::write_glb::WriteError;
+use crate::{from_artifact, CleanOptions, LoadError, LoadedMesh, MeshError, ReadError};
+
+impl Failing for ReadError {
+    fn failure(&self) -> Failure {
+        match self {
+            ReadError::Io(_) => Failure::Io,
+            ReadError::Syntax { .. } | ReadError::Malformed(_) | ReadError::Unsupported(_) => Failure::InvalidInput,
+        }
+    }
+}
+
+impl Failing for MeshError {
+    fn failure(&self) -> Failure {
+        match self {
+            MeshError::Internal(_) => Failure::Internal,
+            MeshError::Empty { .. }
+            | MeshError::NothingLeft { .. }
+            | MeshError::IndexOutOfRange { .. }
+            | MeshError::NonFinite { .. }
+            | MeshError::ZeroArea { .. }
+            | MeshError::NonManifoldEdge { .. }
+            | MeshError::NonOrientable { .. }
+            | MeshError::NonManifoldVertex { .. }
+            | MeshError::TooLarge(_) => Failure::InvalidInput,
+        }
+    }
+}
+
+impl Failing for LoadError {
+    /// A MESH artifact that decodes (its checksum holds) but does not describe a
+    /// mesh was not written by `mesh-io`: a malformed input.
+    fn failure(&self) -> Failure {
+        match self {
+            LoadError::Topology(_) | LoadError::Inconsistent(_) => Failure::InvalidInput,
+        }
+    }
+}
+
+impl Failing for WriteError {
+    fn failure(&self) -> Failure {
+        match self {
+            // The PARM artifact does not fit the MESH artifact, or a value does
+            // not fit the file format.
+            WriteError::LengthMismatch { .. }
+            | WriteError::IndexOutOfRange { .. }
+            | WriteError::NonFinite { .. }
+            | WriteError::Empty
+            | WriteError::TooLarge => Failure::InvalidInput,
+            WriteError::Gltf(_) => Failure::Internal,
+        }
+    }
+}
+
+/// Reads the MESH artifact at `path` as the run's mesh (later inputs must
+/// refer to it) and rebuilds its connectivity.
+pub fn read_mesh(run: &mut Run, path: &Path) -> Result<(Artifact<Mesh>, LoadedMesh), StageError> {
+    let art = run.mesh(path)?;
+    let loaded = from_artifact(&art.payload).map_err(|e| StageError::of(e, format!("loading `{}`", path.display())))?;
+    Ok((art, loaded))
+}
+
+/// The cones of a CONE payload as `(vertex, k)`, in the artifact's order.
+pub fn cone_list(cones: &incflat_artifact::cones::v1::Cones) -> Vec<(incflat_mesh::VertexId, i32)> {
+    cones
+        .cones
+        .iter()
+        .map(|c| (incflat_mesh::VertexId(c.vertex), c.k))
+        .collect()
+}
+
+/// `mesh-io import`: reads a mesh file, validates and cleans it, and writes
+/// the MESH artifact; prints the report.
+pub fn import_file(input: &Path, output: &Path, opts: &CleanOptions) -> Result<(), StageError> {
+    let read =
+        crate::input::read_path(input).map_err(|e| StageError::of(e, format!("reading `{}`", input.display())))?;
+    let (_, payload) = crate::import(&read, &base_name(input), opts)
+        .map_err(|e| StageError::of(e, format!("validating `{}`", input.display())))?;
+    let mut run = Run::new("mesh-io", env!("CARGO_PKG_VERSION"));
+    run.file_input("source", input, read.digest);
+    run.set_mesh_digest(payload_digest(&payload)?);
+    for f in &payload.findings {
+        run.diagnose(format!("{}: {} {}", f.code, f.count, f.action));
+    }
+    run.write(output, opts, &payload)?;
+    note(&import_summary(&payload));
+    Ok(())
+}
+
+/// `mesh-io export`: the MESH artifact's triangles with the PARM artifact's
+/// per-corner UVs as OBJ (`vt`) and/or GLB (`TEXCOORD_0`).
+pub fn export_files(mesh: &Path, param: &Path, obj: Option<&Path>, glb: Option<&Path>) -> Result<(), StageError> {
+    if obj.is_none() && glb.is_none() {
+        return Err(StageError::input(anyhow::anyhow!(
+            "nothing to write: give --obj and/or --glb"
+        )));
+    }
+    let mut run = Run::new("mesh-io", env!("CARGO_PKG_VERSION"));
+    let m = run.mesh(mesh)?;
+    let p = run.input::<Param>(param, "param")?;
+    let (m, p) = (&m.payload, &p.payload);
+    let face_uvs = checked_face_uvs(m, p).map_err(|e| e.context(format!("`{}`", param.display())))?;
+    if let Some(path) = obj {
+        let mt = &p.metrics;
+        let header = format!(
+            "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
+             mean distortion {:.6}, {} flipped",
+            m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
+        );
+        write_obj_file(path, m, &p.uvs, &face_uvs, &header)?;
+    }
+    if let Some(path) = glb {
+        write_glb_file(path, m, &p.uvs, &face_uvs)?;
+    }
+    Ok(())
+}
+
+/// The per-face UV indices of a UV set, checked against the mesh: one UV per
+/// corner, every index in range, every UV finite.
+pub fn checked_face_uvs(m: &dto::Mesh, p: &Param) -> Result<Vec<[u32; 3]>, StageError> {
+    face_uvs_of(m, &p.uvs, &p.corner_uv)
+}
+
+/// [`checked_face_uvs`] for any UV set (`uvs`, and `corner_uv`: one index per corner).
+pub fn face_uvs_of(m: &dto::Mesh, uvs: &[[f64; 2]], corner_uv: &[u32]) -> Result<Vec<[u32; 3]>, StageError> {
+    let bad = |msg: String| StageError::input(anyhow::anyhow!(msg));
+    if corner_uv.len() != 3 * m.faces.len() {
+        return Err(bad(format!(
+            "{} corner UVs for {} faces",
+            corner_uv.len(),
+            m.faces.len()
+        )));
+    }
+    if let Some(c) = corner_uv.iter().position(|&w| w as usize >= uvs.len()) {
+        return Err(bad(format!(
+            "corner {c} refers to UV {} of {}",
+            corner_uv[c],
+            uvs.len()
+        )));
+    }
+    if let Some(i) = uvs.iter().position(|t| !(t[0].is_finite() && t[1].is_finite())) {
+        return Err(bad(format!("UV {i} is not finite: {:?}", uvs[i])));
+    }
+    Ok(corner_uv.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+}
+
+/// Writes an OBJ with `vt` lines (the input file's vertex list, see
+/// [`crate::write_obj::obj_of_mesh`]) atomically.
+pub fn write_obj_file(
+    path: &Path,
+    m: &dto::Mesh,
+    uvs: &[[f64; 2]],
+    face_uvs: &[[u32; 3]],
+    header: &str,
+) -> Result<(), StageError> {
+    let (text, restored) = crate::write_obj::obj_of_mesh(m, uvs, face_uvs, header);
+    if !restored && m.source.n_input_vertices != m.positions.len() as u64 {
+        note(&format!(
+            "mesh-io: note: {} of the input's {} vertices cannot be restored (an old MESH artifact, or \
+             non-finite positions); the OBJ has the {} mesh vertices",
+            m.source.n_input_vertices - m.positions.len() as u64,
+            m.source.n_input_vertices,
+            m.positions.len()
+        ));
+    }
+    incflat_stage::write_file(path, text.as_bytes())?;
+    note(&format!("mesh-io: wrote {}", path.display()));
+    Ok(())
+}
+
+/// Writes a binary glTF with `TEXCOORD_0` atomically.
+pub fn write_glb_file(path: &Path, m: &dto::Mesh, uvs: &[[f64; 2]], face_uvs: &[[u32; 3]]) -> Result<(), StageError> {
+    let bytes = crate::write_glb::glb_with_uvs(&m.positions, &m.faces, uvs, face_uvs)
+        .map_err(|e| StageError::of(e, format!("writing `{}`", path.display())))?;
+    incflat_stage::write_file(path, &bytes)?;
+    note(&format!("mesh-io: wrote {}", path.display()));
+    Ok(())
+}
+
+/// The import report: counts per component and the cleaning findings.
+pub fn import_summary(m: &dto::Mesh) -> String {
+    let mut s = format!(
+        "mesh-io: {} ({}): {} vertices, {} faces, {} component(s)",
+        m.source.file_name,
+        m.source.format,
+        m.positions.len(),
+        m.faces.len(),
+        m.components.len()
+    );
+    for (i, c) in m.components.iter().enumerate().take(20) {
+        s += &format!(
+            "\n  component {i}: V={} E={} F={} chi={} genus={} boundary_loops={}",
+            c.n_vertices, c.n_edges, c.n_faces, c.euler_characteristic, c.genus, c.n_boundary_loops
+        );
+    }
+    if m.components.len() > 20 {
+        s += &format!("\n  ... {} more components", m.components.len() - 20);
+    }
+    for f in &m.findings {
+        s += &format!("\n  {}: {} {}", f.code, f.count, f.action);
+        for e in f.examples.iter().take(3) {
+            s += &format!("\n    {e}");
+        }
+    }
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The only mesh-io error that is a bug of ours is not exit code 2.
+    #[test]
+    fn internal_errors_are_not_invalid_input() {
+        assert_eq!(MeshError::Internal("x".into()).failure(), Failure::Internal);
+        assert_eq!(WriteError::Gltf("x".into()).failure(), Failure::Internal);
+        assert_eq!(ReadError::Io(std::io::Error::other("x")).failure(), Failure::Io);
+        assert_eq!(MeshError::TooLarge(1).failure(), Failure::InvalidInput);
+    }
+}

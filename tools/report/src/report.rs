@@ -1,0 +1,180 @@
+//! Reading the artifacts of one report, rendering its pictures and writing
+//! them with the HTML page.
+
+use std::path::Path;
+
+use incflat_artifact::{candidates::Candidates, cones::Cones, param::Param};
+use incflat_mesh::{HalfedgeId, ManifoldMesh};
+use incflat_stage::{note, Run, StageError};
+
+use crate::plots;
+use crate::render::{self, Fill, Scene, VIEWS};
+
+fn bad(msg: String) -> StageError {
+    StageError::input(anyhow::anyhow!(msg))
+}
+
+fn png(path: &Path, pix: Option<tiny_skia::Pixmap>) -> Result<Vec<u8>, StageError> {
+    let pix = pix.ok_or_else(|| StageError::internal(anyhow::anyhow!("render of `{}` failed", path.display())))?;
+    let bytes = pix
+        .encode_png()
+        .map_err(|e| StageError::internal(e).context(format!("encoding `{}`", path.display())))?;
+    incflat_stage::write_file(path, &bytes)?;
+    Ok(bytes)
+}
+
+/// Renders a plotters chart into a temporary file next to `path`, then moves it
+/// into place (plotters writes the file itself).
+fn chart(path: &Path, draw: impl FnOnce(&Path) -> Result<(), String>) -> Result<Vec<u8>, StageError> {
+    let tmp = path.with_extension("tmp.png");
+    draw(&tmp).map_err(|e| StageError::internal(anyhow::anyhow!("chart `{}`: {e}", path.display())))?;
+    let bytes = std::fs::read(&tmp).map_err(|e| StageError::io(e).context(format!("reading `{}`", tmp.display())))?;
+    let _ = std::fs::remove_file(&tmp);
+    incflat_stage::write_file(path, &bytes)?;
+    Ok(bytes)
+}
+
+/// The files of one report.
+pub(crate) struct Files<'a> {
+    pub(crate) mesh: &'a Path,
+    pub(crate) cones: &'a Path,
+    pub(crate) param: &'a Path,
+    pub(crate) candidates: Option<&'a Path>,
+    pub(crate) out_dir: &'a Path,
+}
+
+/// Renders every picture of the report and writes `index.html` into `args.out_dir`.
+pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
+    let mut run = Run::new("incflat-report", env!("CARGO_PKG_VERSION"));
+    let (m, loaded) = mesh_io::read_mesh(&mut run, args.mesh)?;
+    let k = run.input::<Cones>(args.cones, "cones")?;
+    let p = run.input::<Param>(args.param, "param")?;
+    let cand = match args.candidates {
+        Some(c) => Some(run.input::<Candidates>(c, "candidates")?),
+        None => None,
+    };
+    let (m, k, p) = (&m.payload, &k.payload, &p.payload);
+    let nf = m.faces.len();
+    if p.corner_uv.len() != 3 * nf || p.distortion.len() != nf {
+        return Err(bad(format!(
+            "`{}` has {} corner UVs and {} distortions for {nf} faces",
+            args.param.display(),
+            p.corner_uv.len(),
+            p.distortion.len()
+        )));
+    }
+    if let Some(c) = p.corner_uv.iter().position(|&w| w as usize >= p.uvs.len()) {
+        return Err(bad(format!("`{}`: corner {c} has no UV", args.param.display())));
+    }
+    if let Some(c) = k.cones.iter().find(|c| c.vertex as usize >= m.positions.len()) {
+        return Err(bad(format!(
+            "`{}`: cone vertex {} out of range",
+            args.cones.display(),
+            c.vertex
+        )));
+    }
+    std::fs::create_dir_all(args.out_dir)
+        .map_err(|e| StageError::io(e).context(format!("creating `{}`", args.out_dir.display())))?;
+    let corner_uv: Vec<[f64; 2]> = p.corner_uv.iter().map(|&w| p.uvs[w as usize]).collect();
+    let cones: Vec<(u32, i32)> = k.cones.iter().map(|c| (c.vertex, c.k)).collect();
+    let scene = Scene {
+        positions: &m.positions,
+        faces: &m.faces,
+        corner_uv: &corner_uv,
+        cones: &cones,
+        closed: m.components.iter().all(|c| c.n_boundary_loops == 0),
+    };
+    // About 40 checks along the UV bounding box's larger side.
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for t in &corner_uv {
+        lo = [lo[0].min(t[0]), lo[1].min(t[1])];
+        hi = [hi[0].max(t[0]), hi[1].max(t[1])];
+    }
+    let uv_extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-300);
+    let checks_per_unit = 40.0 / uv_extent;
+    let heat: Vec<[u8; 3]> = p.distortion.iter().map(|&d| render::heat(d, 0.5)).collect();
+    let mut images: Vec<(String, String, Vec<u8>)> = Vec::new();
+    for view in &VIEWS {
+        let name = format!("checker_{}.png", view.name);
+        let bytes = png(
+            &args.out_dir.join(&name),
+            render::render(&scene, view, &Fill::Checker, size, checks_per_unit),
+        )?;
+        images.push((
+            name,
+            format!("checkerboard, {} view (cones: red k > 0, blue k < 0)", view.name),
+            bytes,
+        ));
+    }
+    for view in &VIEWS {
+        let name = format!("distortion_{}.png", view.name);
+        let bytes = png(
+            &args.out_dir.join(&name),
+            render::render(&scene, view, &Fill::PerFace(&heat), size, checks_per_unit),
+        )?;
+        images.push((
+            name,
+            format!("distortion 0 (blue) to 0.5 (red), {} view", view.name),
+            bytes,
+        ));
+    }
+    let (seams, boundary) = cut_edges(&loaded.mesh, &p.corner_uv);
+    let bytes = png(
+        &args.out_dir.join("uv.png"),
+        render::uv_layout(&corner_uv, &heat, &seams, &boundary, 2 * size),
+    )?;
+    images.push((
+        "uv.png".into(),
+        "UV layout coloured by distortion; seams red, mesh boundary black".into(),
+        bytes,
+    ));
+    let bytes = chart(&args.out_dir.join("histogram.png"), |path| {
+        plots::histogram(path, &p.distortion)
+    })?;
+    images.push((
+        "histogram.png".into(),
+        "distortion histogram (paper figure 17)".into(),
+        bytes,
+    ));
+    let panels = crate::history::history_panels(cand.as_ref().map(|c| &c.payload), k, p);
+    let bytes = chart(&args.out_dir.join("history.png"), |path| {
+        plots::history(path, "step", &panels)
+    })?;
+    images.push((
+        "history.png".into(),
+        "flattening, rounding and ARAP history".into(),
+        bytes,
+    ));
+    let html = crate::page::page(m, k, p, cand.as_ref().map(|c| &c.payload), &images);
+    let index = args.out_dir.join("index.html");
+    incflat_stage::write_file(&index, html.as_bytes())?;
+    note(&format!("incflat-report: wrote {}", index.display()));
+    Ok(())
+}
+
+/// Cut edges as corner pairs: seam edges (both copies) and boundary edges.
+/// An interior edge is a seam when its two faces' corners at an endpoint use
+/// different UVs.
+/// Edges as pairs of corner indices.
+type CornerEdges = Vec<(usize, usize)>;
+
+fn cut_edges(mesh: &ManifoldMesh, corner_uv: &[u32]) -> (CornerEdges, CornerEdges) {
+    let (mut seams, mut boundary) = (Vec::new(), Vec::new());
+    let corners =
+        |h: HalfedgeId| -> (usize, usize) { (mesh.tail_corner(h).index(), mesh.tail_corner(mesh.next(h)).index()) };
+    for e in mesh.edges() {
+        let h = mesh.edge_halfedge(e);
+        if mesh.face(h).is_none() || mesh.face(h.twin()).is_none() {
+            let hh = if mesh.face(h).is_some() { h } else { h.twin() };
+            boundary.push(corners(hh));
+            continue;
+        }
+        let (a0, b0) = corners(h);
+        let (b1, a1) = corners(h.twin());
+        if corner_uv[a0] != corner_uv[a1] || corner_uv[b0] != corner_uv[b1] {
+            seams.push((a0, b0));
+            seams.push((b1, a1));
+        }
+    }
+    (seams, boundary)
+}
