@@ -6,13 +6,15 @@
 //! cannot tell them apart.
 
 pub mod artifact;
+pub mod error;
 pub mod import;
 pub mod metric;
 pub mod relocate;
 pub mod round;
 pub mod stage;
 
+pub use error::RoundError;
 pub use round::{
     metric_for_cones, round_candidates, round_loops, ComponentCones, HolonomyMetric, LoopRounding, RoundConfig,
-    RoundError, RoundStep, RoundedCones,
+    RoundStep, RoundedCones,
 };

@@ -23,7 +23,7 @@ use incflat_solver::LocalProblem;
 use incflat_solver::SolverChoice;
 use incflat_solver::{ConstrainedSolver, EnergyForm, FreeRhs};
 
-use crate::round::{solve_step, RoundError};
+use crate::error::RoundError;
 
 /// At most this many candidates use the free-candidate problem.
 pub const FORM_MAX: usize = 512;
@@ -129,7 +129,7 @@ impl Metric {
     /// `sum A phi^2` of the current metric.
     pub fn energy(&self, p: &LocalProblem) -> f64 {
         match self {
-            Metric::Solved(s) => crate::round::energy(p, &s.phi),
+            Metric::Solved(s) => energy(p, &s.phi),
             Metric::Form(f) => f.free.energy(),
         }
     }
@@ -163,4 +163,34 @@ impl Metric {
             Metric::Form(f) => Ok(f.free.solve().map_err(solve_err(f.component))?.phi),
         }
     }
+}
+
+/// One solve of the rounding loop: builds the component's solver on first use
+/// and returns the new `phi` and curvature `K + L phi`.
+pub(crate) fn solve_step(
+    p: &LocalProblem,
+    choice: SolverChoice,
+    component: u32,
+    solver: &mut Option<ConstrainedSolver>,
+    constrained: &[bool],
+    rhs: &[f64],
+) -> Result<(Vec<f64>, Vec<f64>), RoundError> {
+    let s = match solver {
+        Some(s) => s,
+        None => solver.insert(
+            p.solver(choice)
+                .map_err(|source| RoundError::Solve { component, source })?,
+        ),
+    };
+    let phi = s
+        .solve(constrained, rhs)
+        .map_err(|source| RoundError::Solve { component, source })?
+        .phi;
+    let kappa = p.curvature_of(&phi);
+    Ok((phi, kappa))
+}
+
+/// `sum A phi^2`.
+pub(crate) fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
+    phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
 }

@@ -66,7 +66,7 @@ use std::rc::Rc;
 use incflat_solver::LocalProblem;
 use incflat_solver::{Column, EnergyForm};
 
-use crate::round::RoundError;
+use crate::error::RoundError;
 
 /// What relocation did on one component.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

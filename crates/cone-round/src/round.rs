@@ -34,11 +34,12 @@ use std::f64::consts::FRAC_PI_2;
 
 use discrete_geometry::{chain_holonomy, corner_angles_from_lengths, scale_lengths, GeneratorLoop, Geometry};
 use incflat_mesh::{Idx, ManifoldMesh, VertexData, VertexId};
+use incflat_solver::EnergyForm;
 use incflat_solver::SolverChoice;
 use incflat_solver::{local_problems, LocalProblem};
-use incflat_solver::{ConstrainedSolver, EnergyForm, SolveError};
 
-use crate::metric::Metric;
+use crate::error::RoundError;
+use crate::metric::{energy, solve_step, Metric};
 use crate::relocate::{relocate_or_keep, Limits};
 
 /// Options of the rounding stage.
@@ -76,41 +77,6 @@ impl Default for RoundConfig {
             relocate_sweeps: 100,
         }
     }
-}
-
-/// Why rounding failed.
-#[derive(Debug, thiserror::Error)]
-pub enum RoundError {
-    /// Degenerate input geometry.
-    #[error("{0}")]
-    Geometry(#[from] discrete_geometry::GeometryError),
-    /// A constrained solve failed.
-    #[error("component {component}: {source}")]
-    Solve { component: u32, source: SolveError },
-    /// A candidate is not an interior vertex or repeats.
-    #[error("vertex {vertex} cannot be a cone: {why}")]
-    BadCandidate { vertex: VertexId, why: &'static str },
-    /// The phi vector does not match the mesh.
-    #[error("phi has {got} values, the mesh has {expected} vertices")]
-    PhiLength { got: usize, expected: usize },
-    /// A cone index of 4 or more (cone angle <= 0).
-    #[error("vertex {vertex} rounds to k = {k}: the cone angle 2 pi - k pi/2 would not be positive")]
-    ConeTooLarge { vertex: VertexId, k: i32 },
-    /// The scaled metric violates the triangle inequality, so loop holonomies are undefined.
-    #[error("loop holonomy: the conformal metric is not a valid metric: {0}")]
-    Metric(discrete_geometry::GeometryError),
-    /// A generator loop is not a closed chain.
-    #[error("generator {index}: {source}")]
-    Chain {
-        index: usize,
-        source: discrete_geometry::ChainError,
-    },
-    /// Gauss-Bonnet does not hold for the given cones on a closed component.
-    #[error("component {component} is closed with chi = {chi}: the cone indices sum to {sum_k}, but must sum to 4 chi = {}", 4 * chi)]
-    GaussBonnet { component: u32, chi: i64, sum_k: i64 },
-    /// Internal invariant broken (a bug).
-    #[error("internal error: {0}")]
-    Internal(String),
 }
 
 /// One rounding step.
@@ -166,35 +132,6 @@ fn without_component(e: &RoundError) -> String {
         RoundError::Solve { source, .. } => source.to_string(),
         e => e.to_string(),
     }
-}
-
-/// One solve of the rounding loop: builds the component's solver on first use
-/// and returns the new `phi` and curvature `K + L phi`.
-pub(crate) fn solve_step(
-    p: &LocalProblem,
-    choice: SolverChoice,
-    component: u32,
-    solver: &mut Option<ConstrainedSolver>,
-    constrained: &[bool],
-    rhs: &[f64],
-) -> Result<(Vec<f64>, Vec<f64>), RoundError> {
-    let s = match solver {
-        Some(s) => s,
-        None => solver.insert(
-            p.solver(choice)
-                .map_err(|source| RoundError::Solve { component, source })?,
-        ),
-    };
-    let phi = s
-        .solve(constrained, rhs)
-        .map_err(|source| RoundError::Solve { component, source })?
-        .phi;
-    let kappa = p.curvature_of(&phi);
-    Ok((phi, kappa))
-}
-
-pub(crate) fn energy(p: &LocalProblem, phi: &[f64]) -> f64 {
-    phi.iter().zip(&p.areas).map(|(f, a)| a * f * f).sum()
 }
 
 fn nearest_index(kappa: f64) -> (i32, f64) {

@@ -150,3 +150,27 @@ fn summary(g: &incflat_artifact::geometry::Geometry, mesh: &incflat_mesh::Manifo
     }
     s
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Failures of ours (a position array that does not fit, an ordering of
+    /// an adjacency we built) are never exit code 2; a metric the
+    /// mollification should have repaired is numerical.
+    #[test]
+    fn internal_failures_are_not_invalid_input() {
+        let e = GeometryError::PositionCount { expected: 3, got: 2 };
+        assert_eq!(e.failure(), Failure::Internal);
+        assert_eq!(OrderingError::BadOffsets.failure(), Failure::Internal);
+        let e = GeometryError::DegenerateFace {
+            face: incflat_mesh::FaceId(0),
+        };
+        assert_eq!(e.failure(), Failure::Numerical);
+        let e = GeometryError::NonFinitePosition {
+            vertex: incflat_mesh::VertexId(0),
+            position: [f64::NAN, 0.0, 0.0],
+        };
+        assert_eq!(e.failure(), Failure::InvalidInput);
+    }
+}
