@@ -56,6 +56,30 @@ impl System {
         Ok(System { llt, symbolic, n })
     }
 
+    /// Factorizes a Hermitian positive definite matrix given in full (both
+    /// triangles; the lower one is read).
+    pub fn from_matrix(a: &SparseColMat<usize, c64>) -> Result<Self, ArapError> {
+        let fail = |e: String| ArapError::Factorization(e);
+        let symbolic = SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
+            .map_err(|e| fail(format!("{e:?}")))?;
+        Ok(System {
+            llt,
+            symbolic,
+            n: a.nrows(),
+        })
+    }
+
+    /// The dimension.
+    pub fn dim(&self) -> usize {
+        self.n
+    }
+
+    /// `X = A^-1 B` for a block of right-hand sides, in place (`b` has `dim` rows).
+    pub fn solve_block(&self, b: faer::MatMut<'_, c64>) {
+        self.llt.solve_in_place_with_conj(faer::Conj::No, b);
+    }
+
     fn symbolic(&self) -> &SymbolicLlt<usize> {
         &self.symbolic
     }
@@ -198,6 +222,23 @@ pub fn global_system(
     frames: &FaceData<Frame>,
     like: Option<&System>,
 ) -> Result<System, ArapError> {
+    let trip = global_triplets(mesh, space, frames);
+    System::with_symbolic(space.n_unknowns(), &trip, like.map(System::symbolic)).map_err(|e| match e {
+        // The matrix is block diagonal by component: name the failing block.
+        ArapError::Factorization(msg) => match failing_component(&trip, &unknown_components(mesh, space)) {
+            Some(c) => ArapError::Factorization(format!("component {c}: {msg}")),
+            None => ArapError::Factorization(msg),
+        },
+        other => other,
+    })
+}
+
+/// The triplets of `H = P^H L P` (duplicates not yet summed), in a fixed order.
+fn global_triplets(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+) -> Vec<Triplet<usize, usize, c64>> {
     let cw = space.cut().corner_wedge().as_slice();
     let mut trip = Vec::with_capacity(12 * mesh.n_faces());
     let mut q = Vec::new();
@@ -213,14 +254,18 @@ pub fn global_system(
             push_outer(&mut trip, &q, fr.half_cot[c]);
         }
     }
-    System::with_symbolic(space.n_unknowns(), &trip, like.map(System::symbolic)).map_err(|e| match e {
-        // The matrix is block diagonal by component: name the failing block.
-        ArapError::Factorization(msg) => match failing_component(&trip, &unknown_components(mesh, space)) {
-            Some(c) => ArapError::Factorization(format!("component {c}: {msg}")),
-            None => ArapError::Factorization(msg),
-        },
-        other => other,
-    })
+    trip
+}
+
+/// `H = P^H L P` assembled (both triangles), without factorizing it: for
+/// stages that work on blocks of it (the integer-grid stage's Schur complement
+/// onto the translation unknowns).
+pub fn global_matrix(
+    mesh: &ManifoldMesh,
+    space: &SeamlessSpace,
+    frames: &FaceData<Frame>,
+) -> Result<SparseColMat<usize, c64>, ArapError> {
+    csc_from_triplets(space.n_unknowns(), &global_triplets(mesh, space, frames))
 }
 
 /// The component of every unknown (that of the faces whose wedges use it).

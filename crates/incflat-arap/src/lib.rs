@@ -12,12 +12,15 @@
 //! - [`penalty`] and [`lbfgs`]: the inversion penalty, the step guard and
 //!   L-BFGS with a line search, preconditioned by `H` (the flip repair and the
 //!   fold-aware minimization);
+//! - [`repair`]: the flip repair's penalty rounds (any preconditioner, so a
+//!   caller can hold unknowns fixed);
 //! - [`solve`]: the whole minimization (start, local-global or fold-aware,
 //!   flip repair) under an [`ArapConfig`];
 //! - [`metrics`]: distortion, flips, folded cones, branch points, seam residual;
 //! - [`layout`]: components side by side.
 //!
-//! Imports run one way: `solve -> {lbfgs -> penalty, global, metrics} -> energy -> seamless`.
+//! Imports run one way: `solve -> repair -> {lbfgs -> penalty, metrics} -> energy -> seamless`,
+//! and `solve -> global -> energy`.
 //! Nothing here reads files or prints.
 
 pub mod energy;
@@ -26,6 +29,7 @@ pub mod layout;
 pub mod lbfgs;
 pub mod metrics;
 pub mod penalty;
+pub mod repair;
 pub mod seamless;
 pub mod solve;
 
@@ -33,8 +37,9 @@ pub use energy::{distortion, frames, jacobian, Frame};
 pub use layout::layout_components;
 pub use lbfgs::{lbfgs, LbfgsOptions, Minimized};
 pub use metrics::{cone_angle_errors, metrics};
+pub use repair::{flipped_faces, unflip, RepairOptions, RepairRound};
 pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
-pub use solve::{iterations_within, solve, ArapConfig, ArapResult, Init, Method, RepairRound};
+pub use solve::{iterations_within, solve, ArapConfig, ArapResult, Init, Method};
 
 use incflat_mesh::{FaceData, FaceId, ManifoldMesh};
 

@@ -30,14 +30,14 @@
 
 use faer::c64;
 
-use incflat_mesh::{FaceData, FaceId, ManifoldMesh, VertexData, VertexId};
+use incflat_mesh::{FaceData, ManifoldMesh, VertexData, VertexId};
 
 use crate::energy::{
     closest_rotation, cone_weighted_frames, conformal_shapes, energy_and_rotations, face_uv, frames, jacobian, Frame,
 };
 use crate::global::{global_rhs, global_system, lscm, System};
 use crate::lbfgs::{lbfgs, LbfgsOptions};
-use crate::metrics::cone_angle_errors;
+use crate::repair::{check_finite, unflip, RepairOptions, RepairRound};
 use crate::seamless::SeamlessSpace;
 use crate::{ArapError, ArapProblem};
 
@@ -132,21 +132,6 @@ impl Default for ArapConfig {
     }
 }
 
-/// One round of flip repair (see the `untangle` module).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RepairRound {
-    /// Flipped faces before the round.
-    pub flipped_before: usize,
-    /// Iterations of the round.
-    pub iterations: u32,
-    /// Flipped faces after it.
-    pub flipped_after: usize,
-    /// ARAP energy after it.
-    pub energy_after: f64,
-    /// Cones whose angle is off by a multiple of `2 pi` after it.
-    pub folded_cones_after: usize,
-}
-
 /// The result of [`solve`].
 #[derive(Clone, Debug)]
 pub struct ArapResult {
@@ -160,36 +145,6 @@ pub struct ArapResult {
     pub converged: bool,
     /// Flip repair rounds after the main iteration.
     pub repair: Vec<RepairRound>,
-}
-
-/// Fails with [`ArapError::NonFinite`] naming the component of the first face
-/// with a non-finite UV.
-fn check_finite(mesh: &ManifoldMesh, space: &SeamlessSpace, uv: &[c64], iteration: u32) -> Result<(), ArapError> {
-    if uv.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-        return Ok(());
-    }
-    let cw = space.cut().corner_wedge().as_slice();
-    let component = mesh
-        .face_ids()
-        .find(|f| {
-            (0..3).any(|i| {
-                let z = uv[cw[3 * f.index() + i] as usize];
-                !(z.re.is_finite() && z.im.is_finite())
-            })
-        })
-        .map_or(0, |f| mesh.face_component(f).index());
-    Err(ArapError::NonFinite { iteration, component })
-}
-
-/// Faces with `det J <= 0`.
-fn flipped_faces(mesh: &ManifoldMesh, space: &SeamlessSpace, frames: &FaceData<Frame>, uv: &[c64]) -> Vec<FaceId> {
-    mesh.face_ids()
-        .filter(|&f| {
-            let (a, b) = jacobian(&frames[f], face_uv(mesh, space, uv, f));
-            let det = a.norm_sqr() - b.norm_sqr();
-            det.is_nan() || det <= 0.0
-        })
-        .collect()
 }
 
 /// The current map: the reduced unknowns and the UVs `u = P x` they give.
@@ -239,11 +194,8 @@ fn iterate(
     Ok((iterations, false))
 }
 
-/// Penalty rounds (see the `untangle` module): while triangles are inverted, at
-/// most `flip_repair_rounds` times, L-BFGS on the ARAP energy plus `mu` times the
-/// inversion penalty until nothing is inverted, `mu` starting at `flip_penalty`
-/// and growing tenfold per round. Pushes the ARAP energy after each round;
-/// returns the rounds and the `mu` a further round would use.
+/// [`unflip`] on the current map with the global matrix as preconditioner and
+/// the config's rounds.
 fn unflip_rounds(
     ctx: &Ctx<'_>,
     system: &System,
@@ -251,46 +203,25 @@ fn unflip_rounds(
     history: &mut Vec<f64>,
     iterations: &mut u32,
 ) -> Result<(Vec<RepairRound>, f64), ArapError> {
-    let (mesh, space, frames, cfg) = (ctx.mesh, ctx.space, ctx.frames, ctx.cfg);
+    let cfg = ctx.cfg;
     let precondition = |g: &[c64]| -> Vec<c64> { system.solve(g).into_iter().map(|v| v * 0.5).collect() };
-    let unfolded = |x: &[c64]| flipped_faces(mesh, space, frames, &space.expand(x)).is_empty();
-    let mut rounds = Vec::new();
-    let mut flipped = flipped_faces(mesh, space, frames, &st.uv);
-    let mut mu = cfg.flip_penalty;
-    for _ in 0..cfg.flip_repair_rounds {
-        if flipped.is_empty() {
-            break;
-        }
-        let mut x = st.x.clone();
-        let opts = LbfgsOptions {
-            mu,
-            max_iterations: cfg.max_iterations,
-            tolerance: 1e-9,
-            step_guard: false,
-            precondition: &precondition,
-            done: &unfolded,
-        };
-        let m = lbfgs(ctx.problem(), &mut x, &opts, None);
-        *st = State::new(space, x);
-        *iterations += m.iterations;
-        check_finite(mesh, space, &st.uv, *iterations)?;
-        let now = flipped_faces(mesh, space, frames, &st.uv);
-        let e = energy_and_rotations(mesh, space, frames, &st.uv).0;
-        history.push(e);
-        rounds.push(RepairRound {
-            flipped_before: flipped.len(),
-            iterations: m.iterations,
-            flipped_after: now.len(),
-            energy_after: e,
-            folded_cones_after: cone_angle_errors(mesh, space, ctx.cones, &st.uv)
-                .iter()
-                .filter(|&&e| e > 1e-6)
-                .count(),
-        });
-        flipped = now;
-        mu *= 10.0;
-    }
-    Ok((rounds, mu))
+    let opts = RepairOptions {
+        rounds: cfg.flip_repair_rounds,
+        flip_penalty: cfg.flip_penalty,
+        max_iterations: cfg.max_iterations,
+    };
+    let mut x = st.x.clone();
+    let out = unflip(
+        ctx.problem(),
+        &mut x,
+        &precondition,
+        &opts,
+        ctx.cones,
+        history,
+        iterations,
+    )?;
+    *st = State::new(ctx.space, x);
+    Ok(out)
 }
 
 /// [`Method::FoldAware`]: penalty rounds on the start's inverted triangles (as
