@@ -5,6 +5,7 @@
 #   make run MESH=path/mesh.obj   # any mesh (OBJ, OFF, PLY, glTF/GLB)
 #   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
 #   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
+#   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make digests / digests-check  # artifact SHA-256s before / after a refactor
@@ -34,15 +35,31 @@ DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)$(if $(filt
 WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global incflat-inspect incflat-report
+# GRID_ARGS: the grid density of `make grid`, --quads N or --edge H (mesh units);
+# default --quads 4000. A non-default density gets its own folder below $(DIR),
+# since the cone collapse (a +1/-1 pair closer than one grid edge cancels)
+# depends on it.
+GRID_ARGS ?=
+empty :=
+space := $(empty) $(empty)
+GRID_TAG := $(subst $(space),-,$(strip $(subst --,,$(GRID_ARGS))))
+GDIR    := $(DIR)$(if $(GRID_TAG),/grid-$(GRID_TAG),)
 
-.PHONY: run report build test lint fixtures inspect clean-out
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global integer-grid incflat-inspect incflat-report
+
+.PHONY: run grid report build test lint fixtures inspect clean-out
 run: $(DIR)/param.obj $(DIR)/param.glb $(DIR)/report/index.html
 	@echo "incflat: $(MESH) parametrized: $(DIR)/param.obj, $(DIR)/param.glb (artifacts in $(DIR)/)"
 	@echo "incflat: report: $(DIR)/report/index.html"
 
 report: $(DIR)/report/index.html
 	@echo "incflat: report: $(DIR)/report/index.html"
+
+# The integer-grid map: the cones collapsed for the density, their field and
+# seamless map, then the integer rounding; the report then shows the grid map.
+grid: $(GDIR)/grid.obj $(GDIR)/grid.glb
+	@$(MAKE) --no-print-directory $(GDIR)/report/index.html
+	@echo "incflat: $(MESH) integer-grid map: $(GDIR)/grid.obj, $(GDIR)/grid.glb (report $(GDIR)/report/index.html)"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -85,12 +102,43 @@ $(DIR)/param.obj: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 $(DIR)/param.glb: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --glb $@
 
+$(GDIR)/grid-cones.art: $(DIR)/mesh.art $(DIR)/geometry.art $(DIR)/cones.art config/cone-round.toml $(BIN)/cone-round
+	@mkdir -p $(@D)
+	$(BIN)/cone-round collapse --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --cones $(DIR)/cones.art \
+		$(GRID_ARGS) --config config/cone-round.toml --output $@
+
+$(GDIR)/grid-field.art: $(DIR)/mesh.art $(DIR)/geometry.art $(GDIR)/grid-cones.art $(BIN)/cross-field
+	$(BIN)/cross-field --mesh $(DIR)/mesh.art --geometry $(DIR)/geometry.art --cones $(GDIR)/grid-cones.art --output $@
+
+$(GDIR)/grid-param.art: $(DIR)/mesh.art $(GDIR)/grid-cones.art $(GDIR)/grid-field.art $(ARAP_CONFIG) $(BIN)/arap-global
+	$(BIN)/arap-global --mesh $(DIR)/mesh.art --cones $(GDIR)/grid-cones.art --field $(GDIR)/grid-field.art \
+		--config $(ARAP_CONFIG) --output $@
+
+$(GDIR)/grid.art: $(DIR)/mesh.art $(GDIR)/grid-cones.art $(GDIR)/grid-field.art $(GDIR)/grid-param.art config/integer-grid.toml $(BIN)/integer-grid
+	$(BIN)/integer-grid --mesh $(DIR)/mesh.art --cones $(GDIR)/grid-cones.art --field $(GDIR)/grid-field.art \
+		--param $(GDIR)/grid-param.art $(GRID_ARGS) --config config/integer-grid.toml --output $@
+
+$(GDIR)/grid.obj: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --grid $(GDIR)/grid.art --obj $@
+
+$(GDIR)/grid.glb: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --grid $(GDIR)/grid.art --glb $@
+
 # Pictures and the HTML page; the flattening history only when the cones come
-# from flattening (not with CONES=).
+# from flattening (not with CONES=); the integer-grid map when it exists (make
+# grid writes it, then rebuilds the report).
 REPORT_CAND := $(if $(strip $(CONES)),,$(DIR)/candidates.art)
-$(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(BIN)/incflat-report
+REPORT_GRID := $(wildcard $(DIR)/grid.art)
+$(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(REPORT_GRID) $(BIN)/incflat-report
 	$(BIN)/incflat-report --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --param $(DIR)/param.art \
-		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) --out-dir $(DIR)/report
+		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) $(if $(REPORT_GRID),--grid $(REPORT_GRID),) --out-dir $(DIR)/report
+
+ifneq ($(GDIR),$(DIR))
+# A non-default density: its own report, beside its grid map.
+$(GDIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(GDIR)/grid.art $(BIN)/incflat-report
+	$(BIN)/incflat-report --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --param $(DIR)/param.art \
+		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) --grid $(GDIR)/grid.art --out-dir $(GDIR)/report
+endif
 
 test:
 	$(CARGO) test --workspace --release --locked

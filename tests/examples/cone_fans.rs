@@ -20,7 +20,7 @@ fn main() {
     let l = mesh_io::from_artifact(&m.payload).unwrap();
     let c = read_artifact::<incflat_artifact::cones::Cones>(&d.join("cones.art")).unwrap();
     let f = read_artifact::<incflat_artifact::field::Field>(&d.join("field.art")).unwrap();
-    let sf = arap_global::artifact::from_field(&l.mesh, &f.payload).unwrap();
+    let sf = discrete_geometry::seams::from_field(&l.mesh, &f.payload).unwrap();
     let cones: Vec<_> = c
         .payload
         .cones

@@ -47,6 +47,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("cone-round", STAGE),
     ("cross-field", STAGE),
     ("arap-global", STAGE),
+    ("integer-grid", STAGE),
     // Tools: read artifacts, never call a stage's library.
     ("incflat-inspect", 6),
     ("incflat-report", 6),
@@ -60,7 +61,13 @@ const LAYERS: &[(&str, u32)] = &[
 const STAGE: u32 = 5;
 
 /// The stages in pipeline order (a stage's dev-dependencies may name earlier ones).
-const PIPELINE: &[&str] = &["cone-flatten", "cone-round", "cross-field", "arap-global"];
+const PIPELINE: &[&str] = &[
+    "cone-flatten",
+    "cone-round",
+    "cross-field",
+    "arap-global",
+    "integer-grid",
+];
 
 fn metadata() -> serde_json::Value {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());

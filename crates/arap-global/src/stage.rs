@@ -62,7 +62,7 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
     let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     let cone_art = run.input::<Cones>(files.cones, "cones")?;
     let field_art = run.input::<Field>(files.field, "field")?;
-    let field = crate::artifact::from_field(&loaded.mesh, &field_art.payload)
+    let field = discrete_geometry::seams::from_field(&loaded.mesh, &field_art.payload)
         .map_err(|e| StageError::input(anyhow::anyhow!(e)).context(format!("loading `{}`", files.field.display())))?;
     let cones = mesh_io::stage::cone_list(&cone_art.payload);
     let phi = VertexData::from_vec(cone_art.payload.phi.clone());

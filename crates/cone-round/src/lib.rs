@@ -6,6 +6,7 @@
 //! cannot tell them apart.
 
 pub mod artifact;
+pub mod collapse;
 pub mod error;
 pub mod import;
 pub mod metric;

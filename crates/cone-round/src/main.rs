@@ -5,8 +5,9 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use cone_round::stage::{export, run, Files, Source};
+use cone_round::stage::{collapse, export, run, CollapseDistance, Files, Source};
 use cone_round::RoundConfig;
+use incflat_stage::{Density, StageError};
 
 /// Round cone curvatures to multiples of pi/2 and loop holonomies (Myles &
 /// Zorin, section 5), or import cones made by another method.
@@ -67,6 +68,27 @@ enum Command {
         #[arg(long)]
         cones: PathBuf,
     },
+    /// Cancel the +1/-1 cone pairs of a CONE artifact closer than a distance
+    /// (two grid edges of `--quads N` or `--edge H`, or `--distance D` in mesh
+    /// units) and move same-sign cones that close apart, before an
+    /// integer-grid map is made (paper Fig. 11); the metric and loop
+    /// holonomies of the remaining cones are computed again.
+    Collapse {
+        #[command(flatten)]
+        common: Common,
+        /// The CONE artifact whose cones are collapsed.
+        #[arg(long)]
+        cones: PathBuf,
+        /// The collapse distance in mesh units.
+        #[arg(long, conflicts_with_all = ["quads", "edge"])]
+        distance: Option<f64>,
+        /// Two grid edges of about this many quads (the grid density of `integer-grid`).
+        #[arg(long)]
+        quads: Option<f64>,
+        /// Two grid edges of this length (mesh units).
+        #[arg(long)]
+        edge: Option<f64>,
+    },
     /// Write the cones of a CONE artifact as our JSON cone file (input-file
     /// vertex indices; docs/formats.md), e.g. to edit them and import them back.
     Export {
@@ -86,8 +108,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     incflat_stage::run("cone-round", || {
         let (common, source) = match &cli.command {
-            Command::Round { common, candidates } => (common, Source::Candidates(candidates)),
-            Command::Import { common, cones } => (common, Source::File(cones)),
+            Command::Round { common, candidates } => (common, Some(Source::Candidates(candidates))),
+            Command::Import { common, cones } => (common, Some(Source::File(cones))),
+            Command::Collapse { common, .. } => (common, None),
             Command::Export { mesh, cones, output } => return export(mesh, cones, output),
         };
         let cfg: RoundConfig = incflat_stage::load_config(common.config.as_deref())?;
@@ -96,6 +119,25 @@ fn main() -> ExitCode {
             geometry: &common.geometry,
             output: &common.output,
         };
-        run(&files, source, &cfg)
+        match (source, &cli.command) {
+            (Some(source), _) => run(&files, source, &cfg),
+            (
+                None,
+                Command::Collapse {
+                    cones,
+                    distance,
+                    quads,
+                    edge,
+                    ..
+                },
+            ) => {
+                let d = match distance {
+                    Some(d) => CollapseDistance::Absolute(*d),
+                    None => CollapseDistance::Grid(Density::from_options(*quads, *edge)?),
+                };
+                collapse(&files, cones, d, &cfg)
+            }
+            (None, _) => Err(StageError::internal(anyhow::anyhow!("no cone source"))),
+        }
     })
 }

@@ -7,8 +7,9 @@ use std::path::Path;
 
 use incflat_artifact::{candidates::Candidates, cones::Cones, geometry::Geometry};
 use incflat_mesh::{VertexData, VertexId};
-use incflat_stage::{note, Failing, Failure, Run, StageError};
+use incflat_stage::{note, Density, Failing, Failure, Run, StageError};
 
+use crate::collapse::collapse_pairs;
 use crate::import::{detect_source, import_cones, ImportError};
 use crate::{metric_for_cones, round_candidates, round_loops, HolonomyMetric, RoundConfig, RoundError, RoundedCones};
 
@@ -156,6 +157,114 @@ fn summary(origin: &str, payload: &incflat_artifact::cones::v1::Cones) -> String
         s += &format!("\n  loop holonomies (multiples of pi/2): [{}]", ks.join(", "));
     }
     s
+}
+
+/// The collapse distance of a grid density, in grid edges. Cones closer than
+/// this either cancel (opposite signs) or are moved apart (same sign). One grid
+/// edge is the least that lets two cones sit on distinct grid vertices; at the
+/// coarsest densities tested (about 25 quads per cone) two edges were needed
+/// for a fold-free integer map on elephant, while at the default density it
+/// cancels only the pairs the seamless map barely separates.
+pub const COLLAPSE_GRID_EDGES: f64 = 2.0;
+
+/// How far apart cones must be to survive the collapse.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum CollapseDistance {
+    /// In mesh units.
+    Absolute(f64),
+    /// One grid edge of this density (its length from the mesh's area).
+    Grid(Density),
+}
+
+/// `cone-round collapse`: cancels the `+1`/`-1` cone pairs of a CONE artifact
+/// closer than the distance (see [`crate::collapse`]), solves the metric of the
+/// cones that remain and rounds the loop holonomies again. When no pair is
+/// that close the cones, their metric and loops are written unchanged, so the
+/// stages after it give the seamless pipeline's results.
+pub fn collapse(
+    files: &Files<'_>,
+    cones: &Path,
+    distance: CollapseDistance,
+    cfg: &RoundConfig,
+) -> Result<(), StageError> {
+    let mut run = Run::new("cone-round", env!("CARGO_PKG_VERSION"));
+    let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
+    let geom_art = run.input::<Geometry>(files.geometry, "geometry")?;
+    let cone_art = run.input::<Cones>(cones, "cones")?;
+    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, &geom_art.payload)
+        .map_err(|e| StageError::of(e, format!("loading `{}`", files.geometry.display())))?;
+    let geom = discrete_geometry::Geometry::mollified(&loaded.mesh, &loaded.positions)?;
+    let input = &cone_art.payload;
+    let list = mesh_io::stage::cone_list(input);
+    if let Some(&(v, _)) = list.iter().find(|c| c.0.index() >= loaded.mesh.n_vertices()) {
+        return Err(StageError::input(anyhow::anyhow!(
+            "`{}`: cone vertex {v} is out of range",
+            cones.display()
+        )));
+    }
+    let lengths = geom.edge_lengths().as_slice();
+    let curvature = geom.vertex_curvatures().as_slice();
+    let area: f64 = geom.face_areas().iter().sum();
+    let (d, c) = match distance {
+        CollapseDistance::Absolute(d) if d.is_finite() && d >= 0.0 => {
+            (d, collapse_pairs(&loaded.mesh, lengths, curvature, &list, d))
+        }
+        CollapseDistance::Absolute(d) => {
+            return Err(StageError::input(anyhow::anyhow!(
+                "--distance {d}: the collapse distance must be a finite number >= 0 (mesh units)"
+            )))
+        }
+        CollapseDistance::Grid(g) => {
+            // Two grid edges (see `COLLAPSE_GRID_EDGES`).
+            // The default density depends on the cones that remain: collapse
+            // at the density of the current count until the count is stable
+            // (it only falls), so integer-grid, counting the cones it gets,
+            // asks for the density the collapse used.
+            let mut count = list.len();
+            loop {
+                let d = COLLAPSE_GRID_EDGES * g.edge_length(area, count);
+                let c = collapse_pairs(&loaded.mesh, lengths, curvature, &list, d);
+                if c.kept.len() == count || !matches!(g, Density::Default) {
+                    break (d, c);
+                }
+                count = c.kept.len();
+            }
+        }
+    };
+    let mut line = format!(
+        "collapse: {} +1/-1 pair{} closer than {d:.6e} cancelled, {} cone{} moved away from a cone of the same sign \
+         ({} -> {} cones)",
+        c.pairs.len(),
+        if c.pairs.len() == 1 { "" } else { "s" },
+        c.moved.len(),
+        if c.moved.len() == 1 { "" } else { "s" },
+        list.len(),
+        c.kept.len()
+    );
+    for (a, b, dist) in c.pairs.iter().take(5) {
+        line += &format!("; {a} and {b} at {dist:.3e}");
+    }
+    for (a, b) in c.moved.iter().take(5) {
+        line += &format!("; {a} moved to {b}");
+    }
+    run.diagnose(line.clone());
+    note(&format!("cone-round: {line}"));
+    let payload = if c.pairs.is_empty() && c.moved.is_empty() {
+        input.clone()
+    } else {
+        let rounded = metric_for_cones(&loaded.mesh, &loaded.positions, &c.kept, cfg)?;
+        let (loops, metric) = round_loops(&loaded.mesh, &loaded.positions, &rounded.phi, &stored.generators)?;
+        for d in diagnostics(&rounded, metric) {
+            note(&format!("cone-round: {d}"));
+            run.diagnose(d);
+        }
+        let mut p = crate::artifact::to_payload(&format!("{}+collapse", input.origin), &rounded, &loops);
+        p.rounding = input.rounding.clone();
+        p
+    };
+    run.write(files.output, cfg, &payload)?;
+    note(&summary(&payload.origin, &payload));
+    Ok(())
 }
 
 /// `cone-round export`: a CONE artifact's cones as our JSON cone file (input-file vertex indices).

@@ -4,7 +4,7 @@
 
 use faer::c64;
 
-use crate::penalty::{max_step, objective, objective_parts};
+use crate::penalty::{max_step_margin, objective, objective_parts, Penalty};
 use crate::ArapProblem;
 
 /// Settings of one [`lbfgs`] run.
@@ -12,12 +12,17 @@ use crate::ArapProblem;
 pub struct LbfgsOptions<'a> {
     /// Weight of the inversion penalty.
     pub mu: f64,
+    /// The least area a face's penalty is weighted with (0: plain areas).
+    pub area_floor: f64,
     /// At most this many iterations.
     pub max_iterations: u32,
     /// Stop when the relative decrease of one step falls below this.
     pub tolerance: f64,
     /// Cut every step short of degenerating a triangle with `det J > 0`.
     pub step_guard: bool,
+    /// With `step_guard`, keep every positive triangle's `det J` above
+    /// `min(guard_margin, det_0 / 2)` ([`crate::penalty::max_step_margin`]; 0: down to 0).
+    pub guard_margin: f64,
     /// The initial inverse Hessian applied to a gradient (the global matrix's solve).
     pub precondition: &'a dyn Fn(&[c64]) -> Vec<c64>,
     /// Stop early when this holds of the current unknowns (checked every 5 iterations).
@@ -51,15 +56,18 @@ pub fn lbfgs(
 ) -> Minimized {
     let LbfgsOptions {
         mu,
+        area_floor,
         max_iterations,
         tolerance,
         step_guard: guard,
+        guard_margin,
         precondition,
         done,
     } = *o;
     const MEMORY: usize = 8;
+    let pen = Penalty { mu, area_floor };
     let mut g = Vec::new();
-    let mut value = objective(p, x, mu, Some(&mut g));
+    let mut value = objective(p, x, pen, Some(&mut g));
     let mut hist: std::collections::VecDeque<(Vec<c64>, Vec<c64>, f64)> = std::collections::VecDeque::new();
     let mut iterations = 0;
     while iterations < max_iterations {
@@ -95,7 +103,7 @@ pub fn lbfgs(
         // Backtracking (Armijo); with `guard`, from at most 0.9 times the step
         // at which a positive triangle would degenerate.
         let mut t = if guard {
-            (0.9 * max_step(p, x, &d)).min(1.0)
+            (0.9 * max_step_margin(p, x, &d, guard_margin)).min(1.0)
         } else {
             1.0
         };
@@ -105,7 +113,7 @@ pub fn lbfgs(
         for attempt in 0..40 {
             let trial: Vec<c64> = x.iter().zip(&d).map(|(xi, di)| xi + di * t).collect();
             let mut g_trial = Vec::new();
-            let (v, arap) = objective_parts(p, &trial, mu, (attempt == 0).then_some(&mut g_trial));
+            let (v, arap) = objective_parts(p, &trial, pen, (attempt == 0).then_some(&mut g_trial));
             if v.is_finite() && v <= value + 1e-4 * t * slope {
                 accepted = Some((trial, v, arap, (attempt == 0).then_some(g_trial)));
                 break;
@@ -119,7 +127,7 @@ pub fn lbfgs(
             Some(g) => g,
             None => {
                 let mut g = Vec::new();
-                let _ = objective(p, &trial, mu, Some(&mut g));
+                let _ = objective(p, &trial, pen, Some(&mut g));
                 g
             }
         };

@@ -37,6 +37,7 @@ pub use energy::{distortion, frames, jacobian, Frame};
 pub use layout::layout_components;
 pub use lbfgs::{lbfgs, LbfgsOptions, Minimized};
 pub use metrics::{cone_angle_errors, metrics};
+pub use penalty::{max_step, max_step_margin, Penalty};
 pub use repair::{flipped_faces, unflip, RepairOptions, RepairRound};
 pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
 pub use solve::{iterations_within, solve, ArapConfig, ArapResult, Init, Method};

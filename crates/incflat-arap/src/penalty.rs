@@ -37,15 +37,27 @@ use crate::ArapProblem;
 /// Penalty threshold on `det J` (maps near isometric have `det J` near 1).
 pub(crate) const DELTA: f64 = 0.05;
 
+/// The weight of the inversion penalty: `mu`, times each face's area but at
+/// least `area_floor` (0: the plain area weights). A floor lets the penalty
+/// lift slivers, whose tiny area would otherwise make it vanish.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Penalty {
+    /// The weight `mu`.
+    pub mu: f64,
+    /// The least area a face's penalty is weighted with.
+    pub area_floor: f64,
+}
+
 /// The objective and, if asked, its gradient in `x`.
-pub(crate) fn objective(p: ArapProblem<'_>, x: &[c64], mu: f64, grad: Option<&mut Vec<c64>>) -> f64 {
-    objective_parts(p, x, mu, grad).0
+pub(crate) fn objective(p: ArapProblem<'_>, x: &[c64], pen: Penalty, grad: Option<&mut Vec<c64>>) -> f64 {
+    objective_parts(p, x, pen, grad).0
 }
 
 /// The objective, its ARAP part (bit for bit `objective(.., 0.0, ..)`: the
 /// same terms summed in the same order) and, if asked, its gradient in `x`.
-pub(crate) fn objective_parts(p: ArapProblem<'_>, x: &[c64], mu: f64, grad: Option<&mut Vec<c64>>) -> (f64, f64) {
+pub(crate) fn objective_parts(p: ArapProblem<'_>, x: &[c64], pen: Penalty, grad: Option<&mut Vec<c64>>) -> (f64, f64) {
     let ArapProblem { mesh, space, frames } = p;
+    let mu = pen.mu;
     let uv = space.expand(x);
     let cw = space.cut().corner_wedge().as_slice();
     let want_grad = grad.is_some();
@@ -73,16 +85,22 @@ pub(crate) fn objective_parts(p: ArapProblem<'_>, x: &[c64], mu: f64, grad: Opti
         let det = alpha.norm_sqr() - beta.norm_sqr();
         let m = (DELTA - det).max(0.0);
         let a = fr.area;
+        let ap = a.max(pen.area_floor);
         let arap = 2.0 * ((na - 1.0).powi(2) + beta.norm_sqr());
-        total += a * (arap + mu * m * m);
+        // Bit for bit the unfloored sum when the floor does not apply.
+        total += if ap == a {
+            a * (arap + mu * m * m)
+        } else {
+            a * arap + ap * mu * m * m
+        };
         // `arap + 0.0 * m * m` is `arap` exactly (`m` is finite or the map is
         // already non-finite), so this is the `mu = 0` objective's sum.
         arap_total += a * (arap + 0.0 * m * m);
         if want_grad {
             // d/dalpha of 2 (|alpha| - 1)^2 and of mu m^2 with m = delta - |alpha|^2 + |beta|^2.
             let unit = if na > 0.0 { alpha / na } else { c64::new(0.0, 0.0) };
-            let g_alpha = unit * (4.0 * a * (na - 1.0)) - alpha * (4.0 * a * mu * m);
-            let g_beta = beta * (4.0 * a) + beta * (4.0 * a * mu * m);
+            let g_alpha = unit * (4.0 * a * (na - 1.0)) - alpha * (4.0 * ap * mu * m);
+            let g_beta = beta * (4.0 * a) + beta * (4.0 * ap * mu * m);
             let g1 = c1.conj() * g_alpha + b1.conj() * g_beta;
             let g2 = c2.conj() * g_alpha + b2.conj() * g_beta;
             g_wedge[w[1]] += g1;
@@ -99,7 +117,15 @@ pub(crate) fn objective_parts(p: ArapProblem<'_>, x: &[c64], mu: f64, grad: Opti
 /// The largest step `t` along `d` from `x` before a triangle with `det J > 0`
 /// at `x` reaches `det J = 0` (infinity if none does): `det J` is quadratic in
 /// `t` per face.
-pub(crate) fn max_step(p: ArapProblem<'_>, x: &[c64], d: &[c64]) -> f64 {
+pub fn max_step(p: ArapProblem<'_>, x: &[c64], d: &[c64]) -> f64 {
+    max_step_margin(p, x, d, 0.0)
+}
+
+/// [`max_step`] with a margin: the step before a triangle with `det J > 0`
+/// reaches `det J = min(margin, det_0 / 2)` (`margin = 0`: [`max_step`] bit
+/// for bit), so no triangle is pushed to round-off level, where the next
+/// step could flip it unguarded.
+pub fn max_step_margin(p: ArapProblem<'_>, x: &[c64], d: &[c64], margin: f64) -> f64 {
     let ArapProblem { mesh, space, frames } = p;
     let (uv, du) = (space.expand(x), space.expand(d));
     let cw = space.cut().corner_wedge().as_slice();
@@ -113,10 +139,16 @@ pub(crate) fn max_step(p: ArapProblem<'_>, x: &[c64], d: &[c64]) -> f64 {
         let (a0, b0) = jacobian(fr, u);
         let (a1, b1) = jacobian(fr, v);
         // det(t) = c0 + c1 t + c2 t^2.
-        let c0 = a0.norm_sqr() - b0.norm_sqr();
-        if c0.is_nan() || c0 <= 0.0 {
+        let det0 = a0.norm_sqr() - b0.norm_sqr();
+        if det0.is_nan() || det0 <= 0.0 {
             continue;
         }
+        // Roots of det(t) - level.
+        let c0 = if margin > 0.0 {
+            det0 - margin.min(0.5 * det0)
+        } else {
+            det0
+        };
         let c1 = 2.0 * ((a0.conj() * a1).re - (b0.conj() * b1).re);
         let c2 = a1.norm_sqr() - b1.norm_sqr();
         // Smallest positive root.
@@ -184,13 +216,14 @@ mod tests {
             space: &space,
             frames: &frames,
         };
-        let f0 = objective(p, &x, mu, Some(&mut g));
+        let pen = Penalty { mu, area_floor: 0.0 };
+        let f0 = objective(p, &x, pen, Some(&mut g));
         assert!(f0 > 0.0);
         let d: Vec<c64> = (0..x.len()).map(|_| c64::new(rnd(), rnd())).collect();
         let h = 1e-6;
         let plus: Vec<c64> = x.iter().zip(&d).map(|(a, b)| a + b * h).collect();
         let minus: Vec<c64> = x.iter().zip(&d).map(|(a, b)| a - b * h).collect();
-        let fd = (objective(p, &plus, mu, None) - objective(p, &minus, mu, None)) / (2.0 * h);
+        let fd = (objective(p, &plus, pen, None) - objective(p, &minus, pen, None)) / (2.0 * h);
         let an = re_dot(&g, &d);
         assert!(
             (fd - an).abs() < 1e-5 * an.abs().max(1.0),

@@ -36,6 +36,8 @@ pub struct RepairOptions {
     pub flip_penalty: f64,
     /// L-BFGS iterations per round at most.
     pub max_iterations: u32,
+    /// The least area a face's penalty is weighted with (0: plain areas).
+    pub area_floor: f64,
 }
 
 /// Faces with `det J <= 0` (or a NaN Jacobian).
@@ -95,9 +97,11 @@ pub fn unflip(
         }
         let opts = LbfgsOptions {
             mu,
+            area_floor: o.area_floor,
             max_iterations: o.max_iterations,
             tolerance: 1e-9,
             step_guard: false,
+            guard_margin: 0.0,
             precondition,
             done: &unfolded,
         };

@@ -209,6 +209,7 @@ fn unflip_rounds(
         rounds: cfg.flip_repair_rounds,
         flip_penalty: cfg.flip_penalty,
         max_iterations: cfg.max_iterations,
+        area_floor: 0.0,
     };
     let mut x = st.x.clone();
     let out = unflip(
@@ -247,9 +248,11 @@ fn fold_aware(
     let mut x = st.x.clone();
     let opts = LbfgsOptions {
         mu,
+        area_floor: 0.0,
         max_iterations: cfg.max_iterations,
         tolerance: 0.1 * cfg.tolerance,
         step_guard: cfg.step_guard,
+        guard_margin: 0.0,
         precondition: &precondition,
         done: &never,
     };

@@ -35,6 +35,8 @@ impl Kind {
     pub const XFLD: Kind = Kind(*b"XFLD");
     /// The final parametrization written by `arap-global`.
     pub const PARM: Kind = Kind(*b"PARM");
+    /// The integer-grid map written by `integer-grid`.
+    pub const GRID: Kind = Kind(*b"GRID");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

@@ -26,6 +26,7 @@ pub mod cones;
 mod envelope;
 pub mod field;
 pub mod geometry;
+pub mod grid;
 pub mod mesh;
 pub mod param;
 

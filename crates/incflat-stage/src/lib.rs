@@ -24,6 +24,7 @@
 //! Outputs are written atomically (temporary file, fsync, rename), so a failed
 //! run leaves no partial artifact.
 
+mod density;
 mod progress;
 mod run;
 
@@ -33,6 +34,7 @@ use std::process::ExitCode;
 use incflat_artifact::ArtifactError;
 use serde::{de::DeserializeOwned, Serialize};
 
+pub use density::{Density, DEFAULT_MIN_QUADS, DEFAULT_QUADS_PER_CONE};
 pub use progress::Spinner;
 pub use run::{base_name, config_json, Run};
 

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use mesh_io::stage::{export_files, import_file};
+use incflat_stage::StageError;
+use mesh_io::stage::{export_files, import_file, Uvs};
 use mesh_io::CleanOptions;
 
 /// Read, validate and convert triangle meshes.
@@ -57,8 +58,11 @@ enum Command {
         #[arg(long)]
         mesh: PathBuf,
         /// The PARM artifact of the same mesh (arap-global).
+        #[arg(long, required_unless_present = "grid", conflicts_with = "grid")]
+        param: Option<PathBuf>,
+        /// Or the GRID artifact of the same mesh (integer-grid).
         #[arg(long)]
-        param: PathBuf,
+        grid: Option<PathBuf>,
         /// The OBJ file to write (atomically).
         #[arg(long)]
         obj: Option<PathBuf>,
@@ -77,6 +81,19 @@ fn main() -> ExitCode {
             weld,
             reject_zero_area,
         } => import_file(&input, &output, &CleanOptions { weld, reject_zero_area }),
-        Command::Export { mesh, param, obj, glb } => export_files(&mesh, &param, obj.as_deref(), glb.as_deref()),
+        Command::Export {
+            mesh,
+            param,
+            grid,
+            obj,
+            glb,
+        } => {
+            let uvs = match (&param, &grid) {
+                (Some(p), _) => Uvs::Param(p),
+                (None, Some(g)) => Uvs::Grid(g),
+                (None, None) => return Err(StageError::input(anyhow::anyhow!("give --param or --grid"))),
+            };
+            export_files(&mesh, uvs, obj.as_deref(), glb.as_deref())
+        }
     })
 }

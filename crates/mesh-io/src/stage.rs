@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use incflat_artifact::{mesh::v2 as dto, mesh::Mesh, param::Param, payload_digest, Artifact};
+use incflat_artifact::{grid::Grid, mesh::v2 as dto, mesh::Mesh, param::Param, payload_digest, Artifact};
 use incflat_stage::{base_name, note, Failing, Failure, Run, StageError};
 
 use crate::write_glb::WriteError;
@@ -96,9 +96,18 @@ pub fn import_file(input: &Path, output: &Path, opts: &CleanOptions) -> Result<(
     Ok(())
 }
 
-/// `mesh-io export`: the MESH artifact's triangles with the PARM artifact's
-/// per-corner UVs as OBJ (`vt`) and/or GLB (`TEXCOORD_0`).
-pub fn export_files(mesh: &Path, param: &Path, obj: Option<&Path>, glb: Option<&Path>) -> Result<(), StageError> {
+/// The UV map to export: a seamless map (PARM) or an integer-grid map (GRID).
+#[derive(Clone, Copy, Debug)]
+pub enum Uvs<'a> {
+    /// A PARM artifact.
+    Param(&'a Path),
+    /// A GRID artifact.
+    Grid(&'a Path),
+}
+
+/// `mesh-io export`: the MESH artifact's triangles with the per-corner UVs of
+/// a PARM or GRID artifact as OBJ (`vt`) and/or GLB (`TEXCOORD_0`).
+pub fn export_files(mesh: &Path, uvs: Uvs<'_>, obj: Option<&Path>, glb: Option<&Path>) -> Result<(), StageError> {
     if obj.is_none() && glb.is_none() {
         return Err(StageError::input(anyhow::anyhow!(
             "nothing to write: give --obj and/or --glb"
@@ -106,20 +115,41 @@ pub fn export_files(mesh: &Path, param: &Path, obj: Option<&Path>, glb: Option<&
     }
     let mut run = Run::new("mesh-io", env!("CARGO_PKG_VERSION"));
     let m = run.mesh(mesh)?;
-    let p = run.input::<Param>(param, "param")?;
-    let (m, p) = (&m.payload, &p.payload);
-    let face_uvs = checked_face_uvs(m, p).map_err(|e| e.context(format!("`{}`", param.display())))?;
+    let m = &m.payload;
+    let (path, uv, corner_uv, header) = match uvs {
+        Uvs::Param(path) => {
+            let p = run.input::<Param>(path, "param")?.payload;
+            let mt = &p.metrics;
+            let header = format!(
+                "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
+                 mean distortion {:.6}, {} flipped",
+                m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
+            );
+            (path, p.uvs, p.corner_uv, header)
+        }
+        Uvs::Grid(path) => {
+            let g = run.input::<Grid>(path, "grid")?.payload;
+            let mt = &g.metrics;
+            let header = format!(
+                "incflat integer-grid map of {} (UVs in grid units: one unit is one quad edge)\n{} cones, {} seam \
+                 chains with integer translations; {:.0} quads ({:.0} requested); mean distortion {:.6}, {} flipped",
+                m.source.file_name,
+                g.cones.len(),
+                g.transitions.len(),
+                g.achieved_quads,
+                g.requested_quads,
+                mt.mean_distortion,
+                mt.flipped
+            );
+            (path, g.uvs, g.corner_uv, header)
+        }
+    };
+    let face_uvs = face_uvs_of(m, &uv, &corner_uv).map_err(|e| e.context(format!("`{}`", path.display())))?;
     if let Some(path) = obj {
-        let mt = &p.metrics;
-        let header = format!(
-            "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
-             mean distortion {:.6}, {} flipped",
-            m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
-        );
-        write_obj_file(path, m, &p.uvs, &face_uvs, &header)?;
+        write_obj_file(path, m, &uv, &face_uvs, &header)?;
     }
     if let Some(path) = glb {
-        write_glb_file(path, m, &p.uvs, &face_uvs)?;
+        write_glb_file(path, m, &uv, &face_uvs)?;
     }
     Ok(())
 }
