@@ -6,6 +6,7 @@
 #   make run MESH=m.off CONES=m.sings   # swap in external cones (json, _Th_hat, sings, rawfield)
 #   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
 #   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
+#                                                              # (a non-default density: out/<name>/grid-quads-4000/)
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make digests / digests-check  # artifact SHA-256s before / after a refactor
@@ -36,9 +37,9 @@ WELD    ?=
 WELD_FLAG := $(if $(WELD),--weld,)
 
 # GRID_ARGS: the grid density of `make grid`, --quads N or --edge H (mesh units);
-# default --quads 4000. A non-default density gets its own folder below $(DIR),
-# since the cone collapse (a +1/-1 pair closer than one grid edge cancels)
-# depends on it.
+# by default max(4000, 400 per cone) quads. A non-default density gets its own
+# folder below $(DIR), since the cone collapse (a +1/-1 pair closer than two
+# grid edges cancels) depends on it.
 GRID_ARGS ?=
 empty :=
 space := $(empty) $(empty)
@@ -144,6 +145,7 @@ test:
 	$(CARGO) test --workspace --release --locked
 	$(MAKE) --no-print-directory e2e
 	$(MAKE) --no-print-directory tools-test
+	$(MAKE) --no-print-directory grid-eval
 
 # End-to-end snapshot of `make run` on three small fixtures, compared with
 # tests/snapshots/pipeline/*.txt; `make e2e-update` rewrites them.
@@ -153,6 +155,13 @@ e2e: build
 
 e2e-update: build
 	python3 tools/e2e/pipeline_snapshot.py --update
+
+# The integer-grid map of the double torus and two small shared meshes scored
+# by the independent evaluator (integral, seamless, no flipped or degenerate
+# triangle, quad count); installs numpy and scipy with pip when missing.
+.PHONY: grid-eval
+grid-eval: build
+	python3 tools/e2e/grid_eval.py
 
 # Unit tests of the Python tools' shared helpers (tools/common.py), with a
 # `make run` on the cube to check arap-global's summary-line parser against
@@ -219,3 +228,10 @@ BENCH_ARGS ?=
 .PHONY: bench
 bench: build
 	python3 tools/bench/bench.py --bin $(BIN) --out BENCHMARKS.md $(BENCH_ARGS)
+	python3 tools/bench/grid_bench.py --bin $(BIN) --out BENCHMARKS.md
+
+# Section (k) of BENCHMARKS.md alone: integer-grid maps at three densities on
+# fandisk, elephant and kitten, and the stage's time beside arap-global's.
+.PHONY: bench-grid
+bench-grid: build
+	python3 tools/bench/grid_bench.py --bin $(BIN) --out BENCHMARKS.md $(GRID_BENCH_ARGS)

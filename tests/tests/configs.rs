@@ -55,6 +55,7 @@ fn every_shipped_config_equals_the_default_or_says_why() {
         ("cone-round.toml", check::<cone_round::RoundConfig>),
         ("arap-global.toml", check::<arap_global::ArapConfig>),
         ("arap-global-unguarded.toml", check::<arap_global::ArapConfig>),
+        ("integer-grid.toml", check::<integer_grid::GridConfig>),
     ] {
         check(file);
         seen.insert(file.to_string());

@@ -9,8 +9,8 @@
 use std::path::PathBuf;
 
 use incflat_artifact::{
-    candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, mesh::Mesh, param::Param,
-    Payload,
+    candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, grid::Grid, mesh::Mesh,
+    param::Param, Payload,
 };
 
 fn golden(name: &str) -> Vec<u8> {
@@ -114,4 +114,31 @@ fn v2_mesh_artifacts_decode_and_restore_the_input_vertices() {
     assert_eq!(all[4], [2.0, 2.0, 2.0]);
     assert_eq!(&all[..4], &m.positions[..]);
     assert_eq!(index, vec![0, 1, 2, 3]);
+}
+
+#[test]
+fn v1_grid_artifact_decodes_with_its_integers() {
+    // `make grid MESH=fixtures/meshes/cube.obj GRID_ARGS="--quads 96"`, on the
+    // v2 cube mesh: a 4 x 4 grid on every face of the cube.
+    let mesh = decode::<Mesh>(&golden_in("v2", "cube.mesh.art")).unwrap();
+    let digest = mesh.payload_digest;
+    let corners: Vec<u32> = mesh.payload.faces.iter().flatten().copied().collect();
+    let bytes = golden("cube.grid.art");
+    let g: Grid = payload_round_trips(&bytes);
+    decode::<Grid>(&bytes).unwrap().check_mesh(&digest).unwrap();
+    assert_eq!(g.corner_uv.len(), 3 * 192);
+    assert!(g.corner_uv.iter().all(|&w| (w as usize) < g.uvs.len()));
+    assert_eq!(g.requested_quads, 96.0);
+    assert!((g.achieved_quads - 96.0).abs() < 1e-9);
+    assert_eq!(g.cones.len(), 8);
+    assert!(g.cones.iter().all(|c| c.k == 1));
+    for c in &g.cones {
+        let corner = corners.iter().position(|&w| w == c.vertex).unwrap();
+        let uv = g.uvs[g.corner_uv[corner] as usize];
+        assert!((uv[0] - c.uv[0] as f64).abs() < 1e-9 && (uv[1] - c.uv[1] as f64).abs() < 1e-9);
+    }
+    assert!(!g.transitions.is_empty());
+    assert!(g.transitions.iter().all(|t| t.k < 4));
+    assert_eq!(g.metrics.flipped, 0);
+    assert!(g.metrics.max_distortion < 1e-9, "the cube's 4 x 4 grid is isometric");
 }

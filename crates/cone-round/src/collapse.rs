@@ -1,5 +1,6 @@
 //! Cone collapse (paper Fig. 11): before an integer-grid map is made, a cone
-//! of index `+1` and one of index `-1` closer than about one grid unit are
+//! of index `+1` and one of index `-1` closer than the collapse distance (the
+//! stage's default is two grid edges, `stage::COLLAPSE_GRID_EDGES`) are
 //! cancelled, both becoming regular vertices.
 //!
 //! Why: in an integer-grid map every cone sits on its own grid vertex, so two
@@ -10,15 +11,16 @@
 //! sign are never merged: that would make a vertex of index 2 (valence 2 or
 //! 6), which the pipeline's `max_index = 1` forbids.
 //!
-//! Two cones of the same sign closer than the distance cannot sit on distinct
-//! grid vertices either without stretching the few triangles between them to
-//! a grid unit (at coarse densities the integer map then degenerates there),
-//! so they are *separated*: the later one (by vertex id) moves to an interior
-//! vertex at least the distance away from every other cone (at most two
-//! distances from the first): one whose valence suits the cone's angle
-//! (at least 5 triangles for a cone of index -1, whose fan must open to
-//! `5 pi/2`; at most 6 for index +1) and, preferably, whose angle defect has
-//! the cone's sign (where the surface itself curves that way), the nearest to
+//! Two cones of the same sign closer than half the distance (one grid edge
+//! by default) cannot sit on distinct grid vertices either without
+//! stretching the few triangles between them to a grid unit (at coarse
+//! densities the integer map then degenerates there), so they are
+//! *separated*: the later one (by vertex id) moves to an interior vertex at
+//! least that half distance away from every other cone (at most twice it
+//! from the first): one whose valence suits the cone's angle (at least 5
+//! triangles for a cone of index -1, whose fan must open to `5 pi/2`; at most
+//! 6 for index +1) and, preferably, whose angle defect has the cone's sign
+//! (where the surface itself curves that way), the nearest to
 //! where it was. A cone that finds no such vertex stays.
 //!
 //! Distances are shortest paths along mesh edges (an upper bound of the
@@ -310,11 +312,12 @@ mod tests {
         assert_eq!(c.kept.len(), 2);
         assert!(c.kept.iter().all(|k| k.1 == 1));
         assert!(c.kept.iter().any(|k| k.0 == stay) && c.kept.iter().any(|k| k.0 == to));
-        // The new position is at least `d` from the other cone, at most 2 d.
+        // Same-sign cones are kept half the collapse distance apart: the new
+        // position is at least `d / 2` from the other cone, at most `d`.
         let mut ball = Ball::new(m.n_vertices());
-        let reach = ball.grow(&m, &lengths, stay, 2.0 * d);
+        let reach = ball.grow(&m, &lengths, stay, d);
         let dist = reach.iter().find(|p| p.0 == to).map(|p| p.1).unwrap();
-        assert!(dist >= d && dist < 2.0 * d, "{dist} vs {d}");
+        assert!(dist >= 0.5 * d && dist < d, "{dist} vs {d}");
         // Far enough apart already: nothing moves.
         assert!(
             collapse_pairs(&m, &lengths, &vec![1.0; m.n_vertices()], &[(a, 1), (b, 1)], 0.5 * mean)

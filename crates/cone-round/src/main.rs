@@ -80,13 +80,13 @@ enum Command {
         #[arg(long)]
         cones: PathBuf,
         /// The collapse distance in mesh units.
-        #[arg(long, conflicts_with_all = ["quads", "edge"])]
+        #[arg(long, conflicts_with_all = ["quads", "edge"], allow_hyphen_values = true)]
         distance: Option<f64>,
         /// Two grid edges of about this many quads (the grid density of `integer-grid`).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         quads: Option<f64>,
         /// Two grid edges of this length (mesh units).
-        #[arg(long)]
+        #[arg(long, allow_hyphen_values = true)]
         edge: Option<f64>,
     },
     /// Write the cones of a CONE artifact as our JSON cone file (input-file

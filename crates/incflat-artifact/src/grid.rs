@@ -67,8 +67,12 @@ pub mod v1 {
         pub scale: f64,
         /// UV area of the attempt's map (the quad count on a closed surface).
         pub quads: f64,
-        /// Flipped or degenerate triangles after the attempt's minimization.
+        /// Flipped or degenerate triangles and folded fans after the attempt's
+        /// minimization (0 when `stalled`).
         pub invalid: u64,
+        /// The walk from the seamless map to the integers stopped: a triangle
+        /// would have had to degenerate.
+        pub stalled: bool,
     }
 
     /// The GRID payload.

@@ -55,6 +55,7 @@ pub fn to_payload(g: &GridMap, seamless_mean_distortion: f64) -> dto::Grid {
                 scale: a.scale,
                 quads: a.quads,
                 invalid: a.invalid,
+                stalled: a.stalled,
             })
             .collect(),
         energy_history: g.refined.history.clone(),

@@ -34,9 +34,11 @@
 //!    extension of a dense factorization, no sparse solve), repeat. Once all
 //!    are fixed, the translations and cones are determined; the vertex
 //!    references follow from one sparse solve.
-//! 5. **Validity** ([`refine`]): the ARAP energy itself is minimized over the
-//!    vertex references with the integers fixed, by incflat-arap's
-//!    fold-aware L-BFGS with the step guard and the flip repair. A map with a
+//! 5. **Validity** ([`refine`]): a fold-free walk from the seamless map to
+//!    the rounded integers (translations moved along the linearized response
+//!    as far as no triangle degenerates, vertex references relaxed by
+//!    incflat-arap's guarded L-BFGS, repeated), then the ARAP energy itself
+//!    minimized over the vertex references with the integers fixed. A map with a
 //!    flipped or degenerate triangle is never written: the stage retries at a
 //!    slightly finer density (up to `max_attempts`), says so in a warning and
 //!    records requested and achieved quad counts; with no valid attempt it
@@ -125,14 +127,14 @@ pub enum GridError {
         minimum: String,
     },
     /// No attempt gave a map without flipped or degenerate triangles.
-    #[error("no valid integer-grid map in {attempts} attempts (the last had {invalid} flipped or degenerate triangles at {quads:.0} quads)")]
+    #[error("no valid integer-grid map in {attempts} attempts, up to {quads:.0} quads: {last}")]
     NoValidMap {
         /// Attempts made.
         attempts: usize,
-        /// Invalid triangles of the last one.
-        invalid: u64,
-        /// Its quad count.
+        /// The largest quad count tried.
         quads: f64,
+        /// What the last attempt ran into.
+        last: String,
     },
     /// A dense factorization failed.
     #[error("{0}")]
@@ -165,8 +167,10 @@ pub struct Attempt {
     pub scale: f64,
     /// UV area of its map.
     pub quads: f64,
-    /// Flipped or degenerate triangles after its minimization.
+    /// Flipped or degenerate triangles and folded fans after its minimization.
     pub invalid: u64,
+    /// Whether the walk to the integers stalled (no map to count).
+    pub stalled: bool,
 }
 
 /// The integer-grid map.
@@ -323,20 +327,23 @@ pub fn integer_grid(inp: &Inputs<'_>, density: Density, cfg: &GridConfig) -> Res
             ((n / area_uv).sqrt(), n, "--quads", n)
         }
     };
+    // A closed quad mesh with Q quads has Q + chi vertices, and every cone
+    // needs one of them: Q >= cones - chi (the cube: 8 cones, 6 quads).
+    let chi: i64 = mesh.component_topology().iter().map(|t| t.euler_characteristic).sum();
     let n_cones = inp.seams.cones.len() as f64;
-    if requested < n_cones.max(1.0) {
+    let least = (n_cones - chi as f64).max(1.0);
+    if requested < least {
         let minimum = match density {
-            Density::Edge(_) => format!("--edge {:.6e}", (area_uv / n_cones.max(1.0)).sqrt()),
-            _ => format!("--quads {}", n_cones.max(1.0)),
+            Density::Edge(_) => format!("--edge {:.6e}", (area_uv / least).sqrt()),
+            _ => format!("--quads {least}"),
         };
         return Err(GridError::TooCoarse {
             option,
             requested: value,
             why: format!(
-                "the map has {} cones, and every cone needs its own grid vertex, so it needs at least {} quads \
-                 ({requested:.1} asked for)",
-                n_cones,
-                n_cones.max(1.0)
+                "the map has {n_cones} cones and every cone needs its own grid vertex; a closed quad mesh with Q \
+                 quads has Q + {chi} vertices (Euler characteristic {chi}), so it needs at least {least} quads \
+                 ({requested:.1} asked for)"
             ),
             minimum,
         });
@@ -368,9 +375,10 @@ pub fn integer_grid(inp: &Inputs<'_>, density: Density, cfg: &GridConfig) -> Res
             scale: parts.scale,
             quads: parts.quads,
             invalid: parts.invalid,
+            stalled: parts.stalled,
         });
         let miss = (parts.quads / requested - 1.0).abs();
-        let (invalid, quads, scale) = (parts.invalid, parts.quads, parts.scale);
+        let (invalid, quads, scale) = (parts.invalid + u64::from(parts.stalled), parts.quads, parts.scale);
         if invalid == 0 && best.as_ref().is_none_or(|(m, _)| miss < *m) {
             best = Some((miss, parts));
         }
@@ -386,15 +394,21 @@ pub fn integer_grid(inp: &Inputs<'_>, density: Density, cfg: &GridConfig) -> Res
         }
     }
     let Some((miss, parts)) = best else {
-        let last = attempts.last().copied().unwrap_or(Attempt {
-            scale: s0,
-            quads: 0.0,
-            invalid: 0,
-        });
+        let quads = attempts.iter().map(|a| a.quads).fold(0.0, f64::max);
+        let last = match attempts.last() {
+            Some(a) if a.stalled => "the last stalled on its way to the integers (a triangle would have had to \
+                                     degenerate)"
+                .to_string(),
+            Some(a) => format!(
+                "the last had {} flipped or degenerate triangles or folded fans",
+                a.invalid
+            ),
+            None => "no attempt was made".to_string(),
+        };
         return Err(GridError::NoValidMap {
             attempts: attempts.len(),
-            invalid: last.invalid,
-            quads: last.quads,
+            quads,
+            last,
         });
     };
     let mut warnings = Vec::new();
@@ -494,6 +508,7 @@ struct GridMapParts {
     scale: f64,
     quads: f64,
     invalid: u64,
+    stalled: bool,
     uv: Vec<c64>,
     steps: Vec<round::Step>,
     refined: Refined,
@@ -552,12 +567,13 @@ fn attempt(
     let invalid = if reached {
         invalid_triangles(mesh, space, &frames, &uv) + winding_defects(mesh, space, inp.seams.cones, &uv)
     } else {
-        u64::MAX
+        0
     };
     Ok(GridMapParts {
         scale: s,
         quads: uv_area(mesh, space, &uv),
         invalid,
+        stalled: !reached,
         uv,
         steps: rounded.steps,
         refined,

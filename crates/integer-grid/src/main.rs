@@ -41,10 +41,10 @@ struct Args {
     #[arg(long)]
     param: PathBuf,
     /// About this many quads (the map's UV area; default: 400 per cone, at least 4000).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     quads: Option<f64>,
     /// Grid edges of about this length (mesh units) instead of a quad count.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     edge: Option<f64>,
     /// A TOML config (fields: max_iterations, tolerance, flip_repair_rounds,
     /// flip_penalty, max_attempts, quad_tolerance; see config/integer-grid.toml).

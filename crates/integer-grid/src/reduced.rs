@@ -37,6 +37,8 @@ pub struct Reduced {
     pub s: Mat<c64>,
     /// `g` at scale 1.
     pub g: Vec<c64>,
+    /// The diagonal of `H_vv`.
+    pub diag: Vec<f64>,
 }
 
 const BLOCK: usize = 32;
@@ -55,12 +57,18 @@ pub fn reduce(
     let h = global_matrix(mesh, space, frames)?;
     let b = global_rhs(mesh, space, frames, rot, None);
     let mut vv = Vec::new();
+    let mut diag = vec![0.0; n_v];
     let mut hvt: Vec<Vec<(usize, c64)>> = vec![Vec::new(); n_t];
     let mut s = Mat::<c64>::zeros(n_t, n_t);
     for j in 0..n {
         for (&i, &v) in h.row_idx_of_col_raw(j).iter().zip(h.val_of_col(j)) {
             match (i < n_v, j < n_v) {
-                (true, true) => vv.push(Triplet::new(i, j, v)),
+                (true, true) => {
+                    if i == j {
+                        diag[i] = v.re;
+                    }
+                    vv.push(Triplet::new(i, j, v));
+                }
                 (true, false) => hvt[j - n_v].push((i, v)),
                 (false, false) => s[(i - n_v, j - n_v)] = v,
                 (false, true) => {}
@@ -119,6 +127,7 @@ pub fn reduce(
         b_v,
         s,
         g,
+        diag,
     })
 }
 

@@ -154,6 +154,51 @@ fn relax(
     out.iterations += lbfgs(p, x, &opts, Some(&mut out.history)).iterations;
 }
 
+/// Guarded L-BFGS on the vertex references near the nearly degenerate
+/// triangles (`det J < 0.01`, and two rings around them), preconditioned by
+/// the diagonal of `H_vv`: a stiff penalty on a few triangles is what the
+/// global preconditioner handles worst.
+fn relax_locally(p: ArapProblem<'_>, red: &Reduced, x: &mut Vec<c64>, mu: f64, cfg: &GridConfig, out: &mut Refined) {
+    let (mesh, space) = (p.mesh, p.space);
+    let uv = space.expand(x);
+    let mut near = vec![false; mesh.n_vertices()];
+    for f in mesh.face_ids() {
+        let (a, b) = incflat_arap::jacobian(&p.frames[f], incflat_arap::energy::face_uv(mesh, space, &uv, f));
+        if a.norm_sqr() - b.norm_sqr() < 1e-2 {
+            for v in mesh.face_vertices(f) {
+                near[v.index()] = true;
+            }
+        }
+    }
+    for _ in 0..2 {
+        let seeds: Vec<usize> = (0..near.len()).filter(|&v| near[v]).collect();
+        for v in seeds {
+            for h in mesh.outgoing(incflat_mesh::VertexId(v as u32)) {
+                near[mesh.tip(h).index()] = true;
+            }
+        }
+    }
+    let mask: Vec<bool> = space
+        .unknowns()
+        .iter()
+        .take(red.n_v)
+        .map(|u| matches!(u, incflat_arap::Unknown::Vertex(v) if near[v.index()]))
+        .collect();
+    if !mask.iter().any(|&m| m) {
+        return;
+    }
+    let precondition = |g: &[c64]| -> Vec<c64> {
+        let mut o = vec![c64::new(0.0, 0.0); g.len()];
+        for (i, keep) in mask.iter().enumerate() {
+            if *keep && red.diag[i] > 0.0 {
+                o[i] = g[i] * (0.5 / red.diag[i]);
+            }
+        }
+        o
+    };
+    relax(p, &precondition, x, (10 * WALK_ITERATIONS, mu), cfg, out);
+}
+
 /// Walks `x` (a fold-free map) to the translations `target` without letting
 /// a triangle degenerate (see the module docs). Returns whether the target was
 /// reached; `x` then has exactly `target` as its translations.
@@ -207,6 +252,9 @@ pub fn continuation(
         stalls = if alpha < 1e-2 { stalls + 1 } else { 0 };
         if stalls > 0 {
             mu = (mu * 10.0).min(1e8);
+            // The global preconditioner moves everything at once; open the
+            // nearly degenerate triangles with their own vertices first.
+            relax_locally(p, red, x, mu, cfg, out);
         }
         if stalls > 6 {
             return false;

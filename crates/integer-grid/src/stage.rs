@@ -134,8 +134,8 @@ mod tests {
         assert_eq!(GridError::Internal("x".into()).failure(), Failure::Internal);
         let e = GridError::NoValidMap {
             attempts: 3,
-            invalid: 2,
             quads: 10.0,
+            last: "x".into(),
         };
         assert_eq!(e.failure(), Failure::Numerical);
         let e = GridError::Seams(SeamlessError::Gauge {

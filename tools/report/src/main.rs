@@ -2,6 +2,7 @@
 //! parametrization (MESH + CONE + PARM, optionally CAND for the flattening
 //! history).
 
+mod grid;
 mod history;
 mod page;
 mod plots;
@@ -42,6 +43,9 @@ struct Args {
     /// The CAND artifact (flattening history); omitted for imported cones.
     #[arg(long)]
     candidates: Option<PathBuf>,
+    /// The GRID artifact (integer-grid map) of the same mesh, if made.
+    #[arg(long)]
+    grid: Option<PathBuf>,
     /// Output folder.
     #[arg(short, long)]
     out_dir: PathBuf,
@@ -57,6 +61,7 @@ fn main() -> ExitCode {
         cones: &args.cones,
         param: &args.param,
         candidates: args.candidates.as_deref(),
+        grid: args.grid.as_deref(),
         out_dir: &args.out_dir,
     };
     incflat_stage::run("incflat-report", || report::report(&files, args.size))

@@ -15,6 +15,7 @@ pub(crate) fn page(
     p: &Param,
     cand: Option<&Candidates>,
     images: &[(String, String, Vec<u8>)],
+    extra_rows: &[(&str, String)],
 ) -> String {
     let mt = &p.metrics;
     let name = esc(&m.source.file_name);
@@ -85,6 +86,7 @@ pub(crate) fn page(
         ),
         ("UV area / 3D area", format!("{:.4}", mt.area_ratio)),
     ]);
+    rows.extend(extra_rows.iter().map(|(k, v)| (*k, esc(v))));
     let mut html = String::new();
     let _ = write!(
         html,

@@ -77,10 +77,15 @@ pub(crate) const VIEWS: [View; 3] = [
     },
 ];
 
-/// A colour per face, or the checkerboard.
+/// A colour per face, the checkerboard, or the integer grid lines.
 pub(crate) enum Fill<'a> {
     /// The UV checkerboard.
     Checker,
+    /// Lines at every integer `u` and `v` (for UVs in grid units): invariant
+    /// under every grid automorphism, so a valid integer-grid map shows them
+    /// continuous across every seam (a checkerboard would swap colours across
+    /// a seam that rotates by a quarter turn).
+    GridLines,
     /// One colour per face (r, g, b in 0..=255).
     PerFace(&'a [[u8; 3]]),
 }
@@ -117,6 +122,22 @@ fn checker_texture() -> Option<Pixmap> {
     paint.set_color(dark);
     for (x, y) in [(0.0, 0.0), (32.0, 32.0)] {
         let r = tiny_skia::Rect::from_xywh(x, y, 32.0, 32.0)?;
+        tex.fill_rect(r, &paint, Transform::identity(), None);
+    }
+    Some(tex)
+}
+
+/// One grid cell, 64 px: light, with dark lines along two sides (repeated,
+/// they fall on every integer).
+fn grid_texture() -> Option<Pixmap> {
+    let mut tex = Pixmap::new(64, 64)?;
+    tex.fill(Color::from_rgba8(240, 240, 235, 255));
+    let mut paint = Paint::default();
+    paint.set_color(Color::from_rgba8(40, 60, 130, 255));
+    for r in [
+        tiny_skia::Rect::from_xywh(0.0, 0.0, 64.0, 7.0)?,
+        tiny_skia::Rect::from_xywh(0.0, 0.0, 7.0, 64.0)?,
+    ] {
         tex.fill_rect(r, &paint, Transform::identity(), None);
     }
     Some(tex)
@@ -199,7 +220,10 @@ pub(crate) fn render(
         })
         .collect();
     order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let tex = checker_texture()?;
+    let (tex, px_per_unit) = match fill {
+        Fill::GridLines => (grid_texture()?, 64.0),
+        _ => (checker_texture()?, 32.0 * checks_per_unit),
+    };
     let mut paint = Paint {
         anti_alias: false,
         ..Paint::default()
@@ -231,7 +255,7 @@ pub(crate) fn render(
                 );
                 pix.fill_path(&path, &paint, FillRule::Winding, Transform::identity(), None);
             }
-            Fill::Checker => {
+            Fill::Checker | Fill::GridLines => {
                 let uv = [0, 1, 2].map(|i| scene.corner_uv[3 * fi + i]);
                 let (a, b) = (
                     [uv[1][0] - uv[0][0], uv[1][1] - uv[0][1]],
@@ -255,8 +279,8 @@ pub(crate) fn render(
                             sa[1] * inv[0][1] + sb[1] * inv[1][1],
                         ],
                     ];
-                    // Texture pixel t -> uv = t / (64 * checks_per_unit / 2) ... one check is 32 px.
-                    let k = 1.0 / (32.0 * checks_per_unit);
+                    // Texture pixel t -> uv = t / px_per_unit (a check is 32 px, a grid cell 64).
+                    let k = 1.0 / px_per_unit;
                     let t0 = [
                         f64::from(s[0][0]) - (m[0][0] * uv[0][0] + m[0][1] * uv[0][1]),
                         f64::from(s[0][1]) - (m[1][0] * uv[0][0] + m[1][1] * uv[0][1]),
@@ -329,6 +353,24 @@ pub(crate) fn uv_layout(
     boundary_edges: &[(usize, usize)],
     size: u32,
 ) -> Option<Pixmap> {
+    uv_layout_with(corner_uv, colors, (seam_edges, boundary_edges), None, size)
+}
+
+/// Edges as pairs of corner indices.
+pub(crate) type Edges<'a> = &'a [(usize, usize)];
+
+/// Cone markers of a grid map's UV layout: `(uv, k)` for every corner at a cone.
+pub(crate) type UvCones<'a> = &'a [([f64; 2], i32)];
+
+/// [`uv_layout`], with the integer lattice drawn over the triangles and the
+/// cones marked when `lattice` gives the cones' corners (UVs in grid units).
+pub(crate) fn uv_layout_with(
+    corner_uv: &[[f64; 2]],
+    colors: &[[u8; 3]],
+    (seam_edges, boundary_edges): (Edges<'_>, Edges<'_>),
+    lattice: Option<UvCones<'_>>,
+    size: u32,
+) -> Option<Pixmap> {
     let mut pix = Pixmap::new(size, size)?;
     pix.fill(Color::WHITE);
     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
@@ -371,9 +413,49 @@ pub(crate) fn uv_layout(
             pix.stroke_path(&path, paint, &stroke, Transform::identity(), None);
         }
     };
+    if lattice.is_some() {
+        // Every integer u and v over the layout's box.
+        let mut pb = PathBuilder::new();
+        let (u0, u1) = (lo[0].floor() as i64, hi[0].ceil() as i64);
+        let (v0, v1) = (lo[1].floor() as i64, hi[1].ceil() as i64);
+        for u in u0..=u1 {
+            let (p, q) = (at([u as f64, lo[1]]), at([u as f64, hi[1]]));
+            pb.move_to(p[0], p[1]);
+            pb.line_to(q[0], q[1]);
+        }
+        for v in v0..=v1 {
+            let (p, q) = (at([lo[0], v as f64]), at([hi[0], v as f64]));
+            pb.move_to(p[0], p[1]);
+            pb.line_to(q[0], q[1]);
+        }
+        if let Some(path) = pb.finish() {
+            let mut grid = Paint::default();
+            grid.set_color_rgba8(60, 60, 60, 110);
+            let stroke = Stroke {
+                width: 0.6,
+                ..Stroke::default()
+            };
+            pix.stroke_path(&path, &grid, &stroke, Transform::identity(), None);
+        }
+    }
     line.set_color_rgba8(0, 0, 0, 255);
     draw(&mut pix, boundary_edges, &line, 1.2);
     line.set_color_rgba8(220, 20, 60, 255);
     draw(&mut pix, seam_edges, &line, 1.6);
+    if let Some(cones) = lattice {
+        let mut paint = Paint::default();
+        for &(uv, k) in cones {
+            let s = at(uv);
+            let Some(circle) = PathBuilder::from_circle(s[0], s[1], 3.5) else {
+                continue;
+            };
+            if k > 0 {
+                paint.set_color_rgba8(220, 30, 30, 255);
+            } else {
+                paint.set_color_rgba8(30, 60, 230, 255);
+            }
+            pix.fill_path(&circle, &paint, FillRule::Winding, Transform::identity(), None);
+        }
+    }
     Some(pix)
 }

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use incflat_artifact::{candidates::Candidates, cones::Cones, param::Param};
+use incflat_artifact::{candidates::Candidates, cones::Cones, grid::Grid, mesh::Mesh, param::Param};
 use incflat_mesh::{HalfedgeId, ManifoldMesh};
 use incflat_stage::{note, Run, StageError};
 
@@ -14,7 +14,7 @@ fn bad(msg: String) -> StageError {
     StageError::input(anyhow::anyhow!(msg))
 }
 
-fn png(path: &Path, pix: Option<tiny_skia::Pixmap>) -> Result<Vec<u8>, StageError> {
+pub(crate) fn png(path: &Path, pix: Option<tiny_skia::Pixmap>) -> Result<Vec<u8>, StageError> {
     let pix = pix.ok_or_else(|| StageError::internal(anyhow::anyhow!("render of `{}` failed", path.display())))?;
     let bytes = pix
         .encode_png()
@@ -40,6 +40,7 @@ pub(crate) struct Files<'a> {
     pub(crate) cones: &'a Path,
     pub(crate) param: &'a Path,
     pub(crate) candidates: Option<&'a Path>,
+    pub(crate) grid: Option<&'a Path>,
     pub(crate) out_dir: &'a Path,
 }
 
@@ -53,7 +54,26 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
         Some(c) => Some(run.input::<Candidates>(c, "candidates")?),
         None => None,
     };
+    let grid = match args.grid {
+        Some(g) => Some(run.input::<Grid>(g, "grid")?.payload),
+        None => None,
+    };
     let (m, k, p) = (&m.payload, &k.payload, &p.payload);
+    if let Some(g) = &grid {
+        if g.corner_uv.len() != 3 * nf_of(m) || g.distortion.len() != nf_of(m) {
+            return Err(bad(format!(
+                "`{}` does not fit the mesh",
+                args.grid.map_or(String::new(), |p| p.display().to_string())
+            )));
+        }
+        if g.corner_uv.iter().any(|&w| w as usize >= g.uvs.len())
+            || g.cones.iter().any(|c| c.vertex as usize >= m.positions.len())
+        {
+            return Err(bad(
+                "the GRID artifact refers to UVs or vertices it does not have".into()
+            ));
+        }
+    }
     let nf = m.faces.len();
     if p.corner_uv.len() != 3 * nf || p.distortion.len() != nf {
         return Err(bad(format!(
@@ -145,11 +165,28 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
         "flattening, rounding and ARAP history".into(),
         bytes,
     ));
-    let html = crate::page::page(m, k, p, cand.as_ref().map(|c| &c.payload), &images);
+    let mut extra_rows = Vec::new();
+    if let Some(g) = &grid {
+        let grid_cones: Vec<(u32, i32)> = g.cones.iter().map(|c| (c.vertex, c.k)).collect();
+        images.extend(crate::grid::images(
+            args.out_dir,
+            &loaded.mesh,
+            m,
+            g,
+            &grid_cones,
+            size,
+        )?);
+        extra_rows = crate::grid::rows(g);
+    }
+    let html = crate::page::page(m, k, p, cand.as_ref().map(|c| &c.payload), &images, &extra_rows);
     let index = args.out_dir.join("index.html");
     incflat_stage::write_file(&index, html.as_bytes())?;
     note(&format!("incflat-report: wrote {}", index.display()));
     Ok(())
+}
+
+fn nf_of(m: &Mesh) -> usize {
+    m.faces.len()
 }
 
 /// Cut edges as corner pairs: seam edges (both copies) and boundary edges.
@@ -158,7 +195,7 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
 /// Edges as pairs of corner indices.
 type CornerEdges = Vec<(usize, usize)>;
 
-fn cut_edges(mesh: &ManifoldMesh, corner_uv: &[u32]) -> (CornerEdges, CornerEdges) {
+pub(crate) fn cut_edges(mesh: &ManifoldMesh, corner_uv: &[u32]) -> (CornerEdges, CornerEdges) {
     let (mut seams, mut boundary) = (Vec::new(), Vec::new());
     let corners =
         |h: HalfedgeId| -> (usize, usize) { (mesh.tail_corner(h).index(), mesh.tail_corner(mesh.next(h)).index()) };
