@@ -531,15 +531,16 @@ fn attempt(
 ) -> Result<GridMapParts, GridError> {
     let mesh = inp.mesh;
     let mut tries = 0;
-    let rounded = loop {
+    let (rounded, jump) = loop {
         let rounded = rounder.round(lat, s, offset)?;
         let x_t = &rounded.y[..lat.n_t];
         let mut x = red.vertex_refs(s, x_t);
         x.extend_from_slice(x_t);
-        let area = uv_area(mesh, space, &map_of(mesh, space, lat, &x, &rounded.y));
+        let uv = map_of(mesh, space, lat, &x, &rounded.y);
+        let area = uv_area(mesh, space, &uv);
         tries += 1;
         if tries >= 4 || area.is_nan() || area <= 0.0 || (area / requested - 1.0).abs() <= 0.5 * cfg.quad_tolerance {
-            break rounded;
+            break (rounded, (x, uv));
         }
         s *= (requested / area).sqrt();
     };
@@ -549,14 +550,23 @@ fn attempt(
         space,
         frames: &frames,
     };
-    // The start: the seamless map at this scale (fold-free, no branch point);
-    // then the walk to the integers.
-    let mut x: Vec<c64> = start.x.iter().map(|v| v * s).collect();
+    // The start: the linearized energy's minimizer for the rounded integers
+    // when it has no inverted or degenerate triangle and every fan its
+    // winding (no fold to repair, so no branch point can appear); otherwise
+    // the seamless map at this scale (fold-free) and the walk to the integers.
+    let (x_jump, uv_jump) = jump;
+    let direct = invalid_triangles(mesh, space, &frames, &uv_jump) == 0
+        && winding_defects(mesh, space, inp.seams.cones, &uv_jump) == 0;
+    let mut x: Vec<c64> = if direct {
+        x_jump
+    } else {
+        start.x.iter().map(|v| v * s).collect()
+    };
     let mut refined = Refined {
         history: vec![incflat_arap::energy::energy_and_rotations(mesh, space, &frames, &space.expand(&x)).0],
         ..Default::default()
     };
-    let reached = refine::continuation(p, red, &mut x, &rounded.y[..lat.n_t], cfg, &mut refined);
+    let reached = direct || refine::continuation(p, red, &mut x, &rounded.y[..lat.n_t], cfg, &mut refined);
     if reached {
         let more = refine::refine(p, red, &mut x, inp.seams.cones, cfg)?;
         refined.history.extend(more.history);

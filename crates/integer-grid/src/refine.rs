@@ -15,10 +15,13 @@
 //! inverted.
 //!
 //! # From the seamless map to the integers without folds
-//! Jumping from the seamless map to the rounded translations can invert a few
-//! triangles, and the flip repair then unfolds them the wrong way round: the
-//! fan of a regular vertex wraps twice (a branch point, all triangles
-//! positive, angle sum `4 pi`). [`continuation`] walks instead: from the
+//! The rounded map (the linearized energy's minimizer for the rounded
+//! translations) is the start when it has no inverted or degenerate triangle
+//! and every fan its winding (fandisk at the default density). Otherwise
+//! jumping to it can invert a few triangles, and the flip repair then unfolds
+//! them the wrong way round: the fan of a regular vertex wraps twice (a
+//! branch point, all triangles positive, angle sum `4 pi`). [`continuation`]
+//! walks instead: from the
 //! relaxed map (the seamless map at this scale, fold-free), move the
 //! translations towards their integers along the linearized response
 //! `(dx_v, dx_t) = (-H_vv^-1 H_vt dt, dt)`, as far as no positive triangle
@@ -219,12 +222,13 @@ pub fn continuation(
         o.resize(g.len(), c64::new(0.0, 0.0));
         o
     };
-    // Lift nearly degenerate triangles first (the inversion penalty acts below
-    // det J = 0.05), so the walk has room.
-    // A strong penalty from the start: it acts only below det J = 0.05, so it
-    // lifts slivers without pulling the rest of the map.
+    // Lift nearly degenerate triangles first, so the walk has room: a strong
+    // penalty from the start, which acts only below det J = 0.05 and so lifts
+    // slivers without pulling the rest of the map. A few iterations do
+    // (kitten: 5 and 20 give the same map to 1e-4 in distortion, and the
+    // walk's own relaxations continue the work).
     let mut mu = 100.0 * cfg.flip_penalty;
-    relax(p, &precondition, x, (4 * WALK_ITERATIONS, mu), cfg, out);
+    relax(p, &precondition, x, (WALK_ITERATIONS, mu), cfg, out);
     let mut stalls = 0;
     for _ in 0..60 {
         let dt: Vec<c64> = target.iter().zip(&x[n_v..]).map(|(a, b)| a - b).collect();
