@@ -354,11 +354,12 @@ pub fn integer_grid(inp: &Inputs<'_>, density: Density, cfg: &GridConfig) -> Res
     // The quad count an attempt aims at: the request, or more after an
     // attempt that found no valid map.
     let mut aim = requested;
+    let offsets = offset_order(inp, &space, &lat, &red, &rounder, &frames1, s0, requested, cfg)?;
     for a in 0..cfg.max_attempts {
         // The global translation is free in the energy; an invalid attempt
         // first tries the grid shifted by half a unit (other integers), then
         // a finer grid.
-        let offset = OFFSETS[(a as usize) % OFFSETS.len()];
+        let offset = offsets[(a as usize) % offsets.len()];
         let parts = attempt(
             inp,
             &space,
@@ -514,6 +515,65 @@ struct GridMapParts {
     refined: Refined,
 }
 
+/// The greedy rounding at scale `s` with the grid shifted by `offset`,
+/// rescaled (at most four times) until the linearized map's area is within
+/// half the quad tolerance of `requested`: the rounding, its scale, and the
+/// linearized energy's minimizer for it (unknowns and UVs).
+#[allow(clippy::type_complexity)]
+fn round_at(
+    inp: &Inputs<'_>,
+    space: &SeamlessSpace,
+    lat: &Lattice,
+    red: &reduced::Reduced,
+    rounder: &Rounder,
+    (mut s, offset): (f64, c64),
+    requested: f64,
+    cfg: &GridConfig,
+) -> Result<(round::Rounded, f64, (Vec<c64>, Vec<c64>)), GridError> {
+    let mesh = inp.mesh;
+    let mut tries = 0;
+    loop {
+        let rounded = rounder.round(lat, s, offset)?;
+        let x_t = &rounded.y[..lat.n_t];
+        let mut x = red.vertex_refs(s, x_t);
+        x.extend_from_slice(x_t);
+        let uv = map_of(mesh, space, lat, &x, &rounded.y);
+        let area = uv_area(mesh, space, &uv);
+        tries += 1;
+        if tries >= 4 || area.is_nan() || area <= 0.0 || (area / requested - 1.0).abs() <= 0.5 * cfg.quad_tolerance {
+            return Ok((rounded, s, (x, uv)));
+        }
+        s *= (requested / area).sqrt();
+    }
+}
+
+/// The invalid triangles and fans of the linearized map of each grid offset
+/// at `s`: the offsets in the order to try them, fewest first (ties keep
+/// [`OFFSETS`]' order). A jump with fewer folds is a shorter, safer walk.
+#[allow(clippy::too_many_arguments)]
+fn offset_order(
+    inp: &Inputs<'_>,
+    space: &SeamlessSpace,
+    lat: &Lattice,
+    red: &reduced::Reduced,
+    rounder: &Rounder,
+    frames1: &FaceData<Frame>,
+    s: f64,
+    requested: f64,
+    cfg: &GridConfig,
+) -> Result<[c64; 2], GridError> {
+    let mut scored = Vec::with_capacity(OFFSETS.len());
+    for (i, &o) in OFFSETS.iter().enumerate() {
+        let (_, s, (_, uv)) = round_at(inp, space, lat, red, rounder, (s, o), requested, cfg)?;
+        let frames = scaled_frames(frames1, s);
+        let bad =
+            invalid_triangles(inp.mesh, space, &frames, &uv) + winding_defects(inp.mesh, space, inp.seams.cones, &uv);
+        scored.push((bad, i, o));
+    }
+    scored.sort_by_key(|&(bad, i, _)| (bad, i));
+    Ok([scored[0].2, scored[1].2])
+}
+
 /// Rounds at `s` (adjusted until the linear map's area is within half the
 /// quad tolerance of the request, at most four times), then minimizes.
 #[allow(clippy::too_many_arguments)]
@@ -525,25 +585,12 @@ fn attempt(
     rounder: &Rounder,
     frames1: &FaceData<Frame>,
     start: &Start,
-    (mut s, offset): (f64, c64),
+    (s, offset): (f64, c64),
     requested: f64,
     cfg: &GridConfig,
 ) -> Result<GridMapParts, GridError> {
     let mesh = inp.mesh;
-    let mut tries = 0;
-    let (rounded, jump) = loop {
-        let rounded = rounder.round(lat, s, offset)?;
-        let x_t = &rounded.y[..lat.n_t];
-        let mut x = red.vertex_refs(s, x_t);
-        x.extend_from_slice(x_t);
-        let uv = map_of(mesh, space, lat, &x, &rounded.y);
-        let area = uv_area(mesh, space, &uv);
-        tries += 1;
-        if tries >= 4 || area.is_nan() || area <= 0.0 || (area / requested - 1.0).abs() <= 0.5 * cfg.quad_tolerance {
-            break (rounded, (x, uv));
-        }
-        s *= (requested / area).sqrt();
-    };
+    let (rounded, s, jump) = round_at(inp, space, lat, red, rounder, (s, offset), requested, cfg)?;
     let frames = scaled_frames(frames1, s);
     let p = ArapProblem {
         mesh,

@@ -10,11 +10,11 @@
 //! `E(x_t) = x_t^H S x_t - 2 s Re(x_t^H g) + const` with the Schur complement
 //! `S = H_tt - H_tv H_vv^-1 H_vt` and `g = b_t - H_tv H_vv^-1 b_v`: a few
 //! hundred unknowns at most (one per free seam chain). `H_vv^-1 H_vt` is
-//! computed in blocks of 32 right-hand sides with one sparse factorization,
+//! computed in blocks of up to 64 right-hand sides with one sparse factorization,
 //! which the vertex solve after the rounding reuses.
 
 use faer::c64;
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SymbolicSparseColMat};
 use faer::Mat;
 
 use incflat_arap::global::{global_matrix, global_rhs, System};
@@ -41,7 +41,7 @@ pub struct Reduced {
     pub diag: Vec<f64>,
 }
 
-const BLOCK: usize = 32;
+const BLOCK: usize = 64;
 
 /// Builds the reduced problem of the energy with rotations `rot` (one unit
 /// complex number per face) on `space`, with `frames` at scale 1.
@@ -56,7 +56,12 @@ pub fn reduce(
     let n_t = n - n_v;
     let h = global_matrix(mesh, space, frames)?;
     let b = global_rhs(mesh, space, frames, rot, None);
-    let mut vv = Vec::new();
+    // H_vv straight from H's columns (sorted rows, so a valid CSC matrix):
+    // the same matrix as through triplets, without their sort.
+    let mut col_ptr = Vec::with_capacity(n_v + 1);
+    let mut row_idx = Vec::new();
+    let mut vals = Vec::new();
+    col_ptr.push(0usize);
     let mut diag = vec![0.0; n_v];
     let mut hvt: Vec<Vec<(usize, c64)>> = vec![Vec::new(); n_t];
     let mut s = Mat::<c64>::zeros(n_t, n_t);
@@ -67,17 +72,21 @@ pub fn reduce(
                     if i == j {
                         diag[i] = v.re;
                     }
-                    vv.push(Triplet::new(i, j, v));
+                    row_idx.push(i);
+                    vals.push(v);
                 }
                 (true, false) => hvt[j - n_v].push((i, v)),
                 (false, false) => s[(i - n_v, j - n_v)] = v,
                 (false, true) => {}
             }
         }
+        if j < n_v {
+            col_ptr.push(row_idx.len());
+        }
     }
     let hvv = if n_v > 0 {
-        let m = SparseColMat::<usize, c64>::try_new_from_triplets(n_v, n_v, &vv)
-            .map_err(|e| ArapError::Factorization(format!("{e:?}")))?;
+        let sym = SymbolicSparseColMat::new_checked(n_v, n_v, col_ptr, None, row_idx);
+        let m = SparseColMat::<usize, c64>::new(sym, vals);
         Some(System::from_matrix(&m)?)
     } else {
         None
