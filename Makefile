@@ -7,6 +7,7 @@
 #   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
 #   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
 #                                                              # (a non-default density: out/<name>/grid-quads-4000/)
+#   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.map.json
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make digests / digests-check  # artifact SHA-256s before / after a refactor
@@ -46,9 +47,9 @@ space := $(empty) $(empty)
 GRID_TAG := $(subst $(space),-,$(strip $(subst --,,$(GRID_ARGS))))
 GDIR    := $(DIR)$(if $(GRID_TAG),/grid-$(GRID_TAG),)
 
-STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global integer-grid incflat-inspect incflat-report
+STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global integer-grid quad-extract incflat-inspect incflat-report
 
-.PHONY: run grid report build test lint fixtures inspect clean-out
+.PHONY: run grid quads report build test lint fixtures inspect clean-out
 run: $(DIR)/param.obj $(DIR)/param.glb $(DIR)/report/index.html
 	@echo "incflat: $(MESH) parametrized: $(DIR)/param.obj, $(DIR)/param.glb (artifacts in $(DIR)/)"
 	@echo "incflat: report: $(DIR)/report/index.html"
@@ -61,6 +62,12 @@ report: $(DIR)/report/index.html
 grid: $(GDIR)/grid.obj $(GDIR)/grid.glb
 	@$(MAKE) --no-print-directory $(GDIR)/report/index.html
 	@echo "incflat: $(MESH) integer-grid map: $(GDIR)/grid.obj, $(GDIR)/grid.glb (report $(GDIR)/report/index.html)"
+
+# The quad mesh read off the integer-grid map (QEx): irregular vertices only at
+# the cones; quads.map.json gives each quad vertex's input face and barycentric
+# coordinates.
+quads: $(GDIR)/quads.obj $(GDIR)/quads.map.json
+	@echo "incflat: $(MESH) quad mesh: $(GDIR)/quads.obj (sources of its vertices: $(GDIR)/quads.map.json)"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -124,6 +131,15 @@ $(GDIR)/grid.obj: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/mesh-io
 
 $(GDIR)/grid.glb: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --grid $(GDIR)/grid.art --glb $@
+
+$(GDIR)/quads.art: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/quad-extract
+	$(BIN)/quad-extract --mesh $(DIR)/mesh.art --grid $(GDIR)/grid.art --output $@
+
+$(GDIR)/quads.obj: $(GDIR)/quads.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export-quads --quads $< --obj $@
+
+$(GDIR)/quads.map.json: $(GDIR)/quads.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export-quads --quads $< --map $@
 
 # Pictures and the HTML page; the flattening history only when the cones come
 # from flattening (not with CONES=); the integer-grid map when it exists (make

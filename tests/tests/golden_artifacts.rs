@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use incflat_artifact::{
     candidates::Candidates, codec, cones::Cones, decode, field::Field, geometry::Geometry, grid::Grid, mesh::Mesh,
-    param::Param, Payload,
+    param::Param, quads::Quads, Payload,
 };
 
 fn golden(name: &str) -> Vec<u8> {
@@ -141,4 +141,38 @@ fn v1_grid_artifact_decodes_with_its_integers() {
     assert!(g.transitions.iter().all(|t| t.k < 4));
     assert_eq!(g.metrics.flipped, 0);
     assert!(g.metrics.max_distortion < 1e-9, "the cube's 4 x 4 grid is isometric");
+}
+
+#[test]
+fn v1_quads_artifact_decodes_with_its_quads() {
+    // `quad-extract --mesh v2/cube.mesh.art --grid v1/cube.grid.art`: the 4 x 4
+    // grid of every cube face as 96 quads, the 8 corners of valence 3.
+    let mesh = decode::<Mesh>(&golden_in("v2", "cube.mesh.art")).unwrap();
+    let bytes = golden("cube.quads.art");
+    let q: Quads = payload_round_trips(&bytes);
+    decode::<Quads>(&bytes)
+        .unwrap()
+        .check_mesh(&mesh.payload_digest)
+        .unwrap();
+    assert_eq!(q.source_file, "cube.obj");
+    assert_eq!(q.quads.len(), 96);
+    assert_eq!(q.positions.len(), 98);
+    assert_eq!(q.sources.len(), 98);
+    assert_eq!(q.irregular.len(), 8);
+    assert!(q.irregular.iter().all(|i| i.valence == 3));
+    assert!((q.edge_length - 0.25).abs() < 1e-12);
+    assert_eq!(q.requested_quads, 96.0);
+    // Every vertex of the cube's 4 x 4 grids is a multiple of 1/4 and
+    // interpolates from its source face.
+    for (p, s) in q.positions.iter().zip(&q.sources) {
+        let f = mesh.payload.faces[s.face as usize];
+        for (j, x) in p.iter().enumerate() {
+            assert!((4.0 * x - (4.0 * x).round()).abs() < 1e-9, "{p:?}");
+            let y: f64 = (0..3)
+                .map(|i| s.bary[i] * mesh.payload.positions[f[i] as usize][j])
+                .sum();
+            assert!((x - y).abs() < 1e-12);
+        }
+    }
+    assert!(q.distortion.iter().all(|&d| d < 1e-9));
 }

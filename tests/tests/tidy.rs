@@ -48,6 +48,7 @@ const LAYERS: &[(&str, u32)] = &[
     ("cross-field", STAGE),
     ("arap-global", STAGE),
     ("integer-grid", STAGE),
+    ("quad-extract", STAGE),
     // Tools: read artifacts, never call a stage's library.
     ("incflat-inspect", 6),
     ("incflat-report", 6),
@@ -67,6 +68,7 @@ const PIPELINE: &[&str] = &[
     "cross-field",
     "arap-global",
     "integer-grid",
+    "quad-extract",
 ];
 
 fn metadata() -> serde_json::Value {

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The integer-grid map checked by the independent evaluator (`make grid-eval`, part of `make test`).
+"""The integer-grid map and its quad mesh checked by the independent evaluators (`make grid-eval`, part of `make test`).
 
 Runs `make grid` (default density) on the shipped double torus and, when the
 shared folder is there, two small closed shared meshes, into a scratch folder,
@@ -7,9 +7,14 @@ and scores each grid.obj with
 `../shared/eval/evalparam.py --quantized --seam-tol 1e-9`: every seam
 translation and every cone UV must be integral, the map seamless, no UV
 triangle flipped or degenerate, and the quad count (the GRID artifact's UV
-area) within 5% of the request. The evaluator ships in the shared folder
+area) within 5% of the request. Then `make quads` and
+`../shared/eval/evalquad.py` on quads.obj: a pure quad mesh with the input's
+topology, exactly the cones irregular, no inverted quad corner and no quad
+facing against the input are reported; the first three must hold (the quad
+corners' 3D shape is not yet guaranteed: see BENCHMARKS.md). The evaluators ship in the shared folder
 (`../shared/eval`, or `INCFLAT_SHARED`); without it the check is skipped with
-a note. Its dependencies, numpy and scipy, are installed with pip when missing.
+a note. Their dependencies, numpy, scipy and libigl, are installed with pip
+when missing.
 """
 from __future__ import annotations
 
@@ -41,6 +46,10 @@ def main() -> int:
     except RuntimeError as e:
         print(f"grid-eval: the evaluator's dependencies are missing: {e}", file=sys.stderr)
         return 1
+    if subprocess.run([sys.executable, "-c", "import igl"], capture_output=True).returncode != 0:
+        print("grid-eval: pip install libigl (the quad evaluator's fidelity and orientation checks)")
+        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "libigl"],
+                       capture_output=True, text=True, env=child_env())
     meshes = [(rel, REPO / rel) for rel in FIXTURES]
     meshes += [(rel, shared / "meshes" / rel) for rel in SHARED if (shared / "meshes" / rel).is_file()]
     work = Path(tempfile.mkdtemp(prefix="incflat-grid-eval-"))
@@ -48,7 +57,7 @@ def main() -> int:
     try:
         for rel, mesh in meshes:
             name = mesh.stem
-            r = subprocess.run(["make", "-s", "grid", f"MESH={mesh}", f"OUT={work}"], cwd=REPO,
+            r = subprocess.run(["make", "-s", "grid", "quads", f"MESH={mesh}", f"OUT={work}"], cwd=REPO,
                                capture_output=True, text=True, env=child_env())
             if r.returncode != 0:
                 print(f"grid-eval: make grid MESH={rel} failed (exit {r.returncode}):\n{r.stderr[-2000:]}",
@@ -89,9 +98,43 @@ def main() -> int:
                 failed.append(name)
             else:
                 print(f"{line}: ok")
+            if not check_quads(shared / "eval" / "evalquad.py", rel, mesh, work / name, int(g["cones"])):
+                failed.append(f"{name} (quads)")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 1 if failed else 0
+
+
+def check_quads(evaluator: Path, rel: str, mesh: Path, d: Path, n_cones: int) -> bool:
+    """evalquad.py on quads.obj: pure quads, the input's topology, the cones exactly irregular."""
+    if not evaluator.is_file():
+        print(f"grid-eval: {evaluator} not found; quads not checked")
+        return True
+    e = subprocess.run([sys.executable, str(evaluator), str(d / "quads.obj"), "--input", str(mesh), "--json"],
+                       capture_output=True, text=True)
+    if e.returncode != 0:
+        print(f"grid-eval: evalquad failed on {rel} (exit {e.returncode}): {e.stderr[-1000:]}", file=sys.stderr)
+        return False
+    q = json.loads(e.stdout)
+    irr = q["irregular"]["interior"]
+    shape = q["quad_shape"]
+    against = q.get("orientation", {}).get("against_input")
+    checks = {
+        "pure quads": q["counts"]["quad_fraction"] == 1,
+        "topology matches the input": q["topology_matches_input"] is True,
+        f"irregular vertices = the {n_cones} cones": irr == n_cones,
+        "orientation measured (libigl)": against is not None,
+    }
+    bad = [k for k, ok in checks.items() if not ok]
+    line = (f"grid-eval: {rel}: {q['counts']['quads']} quads, {irr} irregular ({n_cones} cones), "
+            f"{shape['inverted_corners']} inverted corners, {against} against the input, "
+            f"scaled Jacobian min {shape['scaled_jacobian_min']:.3f}, "
+            f"Hausdorff {q.get('fidelity', {}).get('hausdorff', float('nan')):.2e}")
+    if bad:
+        print(f"{line}: FAILED ({', '.join(bad)})", file=sys.stderr)
+        return False
+    print(f"{line}: ok")
+    return True
 
 
 if __name__ == "__main__":

@@ -37,6 +37,8 @@ impl Kind {
     pub const PARM: Kind = Kind(*b"PARM");
     /// The integer-grid map written by `integer-grid`.
     pub const GRID: Kind = Kind(*b"GRID");
+    /// The quad mesh written by `quad-extract`.
+    pub const QUAD: Kind = Kind(*b"QUAD");
     /// The fourcc as text (non-ASCII bytes escaped).
     pub fn as_str(&self) -> String {
         self.0

@@ -29,6 +29,7 @@ pub mod geometry;
 pub mod grid;
 pub mod mesh;
 pub mod param;
+pub mod quads;
 
 pub use envelope::{
     decode, encode, payload_digest, read_artifact, read_envelope, write_artifact, write_atomic, Artifact,

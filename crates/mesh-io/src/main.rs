@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use incflat_stage::StageError;
-use mesh_io::stage::{export_files, import_file, Uvs};
+use mesh_io::stage::{export_files, export_quads, import_file, Uvs};
 use mesh_io::CleanOptions;
 
 /// Read, validate and convert triangle meshes.
@@ -70,6 +70,22 @@ enum Command {
         #[arg(long)]
         glb: Option<PathBuf>,
     },
+    /// Write a quad mesh (the QUAD artifact of quad-extract) as an OBJ: `v`
+    /// for every quad vertex, `vt` for the integer corner UVs (grid units),
+    /// `f a/ta b/tb c/tc d/td`; and, with --map, a JSON file that gives for
+    /// every quad vertex (OBJ order) the input face and barycentric
+    /// coordinates it lies at, to carry per-vertex attributes over.
+    ExportQuads {
+        /// The QUAD artifact.
+        #[arg(long)]
+        quads: PathBuf,
+        /// The OBJ file to write (atomically).
+        #[arg(long)]
+        obj: Option<PathBuf>,
+        /// The JSON map to write (atomically).
+        #[arg(long)]
+        map: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -95,5 +111,6 @@ fn main() -> ExitCode {
             };
             export_files(&mesh, uvs, obj.as_deref(), glb.as_deref())
         }
+        Command::ExportQuads { quads, obj, map } => export_quads(&quads, obj.as_deref(), map.as_deref()),
     })
 }

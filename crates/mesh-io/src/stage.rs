@@ -2,6 +2,7 @@
 //! mesh-io error, reading the MESH artifact back into a mesh, the cone list of
 //! a CONE artifact, and the glue of the `mesh-io` binary.
 
+use std::fmt::Write as _;
 use std::path::Path;
 
 use incflat_artifact::{grid::Grid, mesh::v2 as dto, mesh::Mesh, param::Param, payload_digest, Artifact};
@@ -150,6 +151,109 @@ pub fn export_files(mesh: &Path, uvs: Uvs<'_>, obj: Option<&Path>, glb: Option<&
     }
     if let Some(path) = glb {
         write_glb_file(path, m, &uv, &face_uvs)?;
+    }
+    Ok(())
+}
+
+/// `mesh-io export-quads`: the QUAD artifact as an OBJ with integer `vt`
+/// corners and/or its vertex sources as JSON. The source mesh's file name
+/// comes from the QUAD artifact (no mesh is read).
+pub fn export_quads(quads: &Path, obj: Option<&Path>, map: Option<&Path>) -> Result<(), StageError> {
+    if obj.is_none() && map.is_none() {
+        return Err(StageError::input(anyhow::anyhow!(
+            "nothing to write: give --obj and/or --map"
+        )));
+    }
+    let art = incflat_artifact::read_artifact::<incflat_artifact::quads::Quads>(quads)
+        .map_err(|e| StageError::of(e, format!("reading `{}`", quads.display())))?;
+    let q = &art.payload;
+    let n = q.positions.len();
+    let bad = |msg: String| StageError::input(anyhow::anyhow!(msg).context(format!("`{}`", quads.display())));
+    if q.sources.len() != n || q.quad_uv.len() != q.quads.len() {
+        return Err(bad(format!(
+            "{} sources for {n} vertices, {} UV quads for {} quads",
+            q.sources.len(),
+            q.quad_uv.len(),
+            q.quads.len()
+        )));
+    }
+    if let Some(i) = q.quads.iter().position(|f| f.iter().any(|&v| v as usize >= n)) {
+        return Err(bad(format!("quad {i} refers to a vertex beyond the {n} vertices")));
+    }
+    if let Some(path) = obj {
+        let mut out = String::new();
+        let source = &q.source_file;
+        let (mean, p95) = incflat_artifact::quads::mean_p95(&q.distortion);
+        let _ = writeln!(
+            out,
+            "# incflat quad mesh ({source}): {} quads, {} vertices, {} irregular (the cones)\n\
+             # vt: corner UVs in grid units (one unit is one quad edge, {} mesh units)\n\
+             # distortion (Fig. 11, per quad): mean {mean:.6}, p95 {p95:.6}",
+            q.quads.len(),
+            n,
+            q.irregular.len(),
+            crate::write_obj::format_f64(q.edge_length)
+        );
+        for p in &q.positions {
+            let f = crate::write_obj::format_f64;
+            let _ = writeln!(out, "v {} {} {}", f(p[0]), f(p[1]), f(p[2]));
+        }
+        // vt: every distinct integer corner once, in order of first use.
+        let mut vt_index = std::collections::BTreeMap::new();
+        let mut vts = Vec::new();
+        let mut face_vt = Vec::with_capacity(q.quads.len());
+        for uv in &q.quad_uv {
+            face_vt.push(uv.map(|c| {
+                *vt_index.entry(c).or_insert_with(|| {
+                    vts.push(c);
+                    vts.len()
+                })
+            }));
+        }
+        for c in &vts {
+            let _ = writeln!(out, "vt {} {}", c[0], c[1]);
+        }
+        for (f, t) in q.quads.iter().zip(&face_vt) {
+            let _ = writeln!(
+                out,
+                "f {}/{} {}/{} {}/{} {}/{}",
+                f[0] + 1,
+                t[0],
+                f[1] + 1,
+                t[1],
+                f[2] + 1,
+                t[2],
+                f[3] + 1,
+                t[3]
+            );
+        }
+        incflat_stage::write_file(path, out.as_bytes())?;
+        note(&format!("mesh-io: wrote {}", path.display()));
+    }
+    if let Some(path) = map {
+        let kinds = ["vertex", "edge", "face"];
+        let vertices: Vec<serde_json::Value> = q
+            .sources
+            .iter()
+            .map(|s| {
+                serde_json::json!({
+                    "face": s.face,
+                    "bary": s.bary,
+                    "on": kinds.get(s.kind as usize).copied().unwrap_or("face"),
+                    "element": s.element,
+                })
+            })
+            .collect();
+        let doc = serde_json::json!({
+            "format": "incflat quads map v1",
+            "about": "per quad vertex (OBJ order, 0-based): the input face (0-based, in the MESH artifact's order: the \
+                      input's triangles after cleaning) and barycentric coordinates in its vertex order; `on` says \
+                      whether the point is at a mesh vertex, inside an edge or inside a face",
+            "vertices": vertices,
+        });
+        let text = serde_json::to_string(&doc).map_err(StageError::internal)?;
+        incflat_stage::write_file(path, text.as_bytes())?;
+        note(&format!("mesh-io: wrote {}", path.display()));
     }
     Ok(())
 }

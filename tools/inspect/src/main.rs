@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use incflat_artifact::{
-    candidates, cones, field, geometry, grid, hex, mesh, param, read_envelope, Artifact, Kind, Payload, Summary,
+    candidates, cones, field, geometry, grid, hex, mesh, param, quads, read_envelope, Artifact, Kind, Payload, Summary,
 };
 use incflat_stage::StageError;
 use serde_json::{json, Value};
@@ -45,6 +45,7 @@ fn main() -> ExitCode {
             Kind::XFLD => summarize::<field::Field>(&bytes)?,
             Kind::PARM => summarize::<param::Param>(&bytes)?,
             Kind::GRID => summarize::<grid::Grid>(&bytes)?,
+            Kind::QUAD => summarize::<quads::Quads>(&bytes)?,
             _ => vec![("note".into(), json!("payload kind unknown to this build; header only"))],
         };
         let p = &env.provenance;
