@@ -67,7 +67,8 @@ grid: $(GDIR)/grid.obj $(GDIR)/grid.glb
 # the cones; quads.map.json gives each quad vertex's input face and barycentric
 # coordinates.
 quads: $(GDIR)/quads.obj $(GDIR)/quads.map.json
-	@echo "incflat: $(MESH) quad mesh: $(GDIR)/quads.obj (sources of its vertices: $(GDIR)/quads.map.json)"
+	@$(MAKE) --no-print-directory $(GDIR)/report/index.html
+	@echo "incflat: $(MESH) quad mesh: $(GDIR)/quads.obj (sources of its vertices: $(GDIR)/quads.map.json; report $(GDIR)/report/index.html)"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -146,15 +147,18 @@ $(GDIR)/quads.map.json: $(GDIR)/quads.art $(BIN)/mesh-io
 # grid writes it, then rebuilds the report).
 REPORT_CAND := $(if $(strip $(CONES)),,$(DIR)/candidates.art)
 REPORT_GRID := $(wildcard $(DIR)/grid.art)
-$(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(REPORT_GRID) $(BIN)/incflat-report
+REPORT_QUADS := $(wildcard $(DIR)/quads.art)
+$(DIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(REPORT_GRID) $(REPORT_QUADS) $(BIN)/incflat-report
 	$(BIN)/incflat-report --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --param $(DIR)/param.art \
-		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) $(if $(REPORT_GRID),--grid $(REPORT_GRID),) --out-dir $(DIR)/report
+		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) $(if $(REPORT_GRID),--grid $(REPORT_GRID),) \
+		$(if $(REPORT_QUADS),--quads $(REPORT_QUADS),) --out-dir $(DIR)/report
 
 ifneq ($(GDIR),$(DIR))
 # A non-default density: its own report, beside its grid map.
-$(GDIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(GDIR)/grid.art $(BIN)/incflat-report
+$(GDIR)/report/index.html: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/param.art $(REPORT_CAND) $(GDIR)/grid.art $(wildcard $(GDIR)/quads.art) $(BIN)/incflat-report
 	$(BIN)/incflat-report --mesh $(DIR)/mesh.art --cones $(DIR)/cones.art --param $(DIR)/param.art \
-		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) --grid $(GDIR)/grid.art --out-dir $(GDIR)/report
+		$(if $(REPORT_CAND),--candidates $(REPORT_CAND),) --grid $(GDIR)/grid.art \
+		$(if $(wildcard $(GDIR)/quads.art),--quads $(GDIR)/quads.art,) --out-dir $(GDIR)/report
 endif
 
 test:
@@ -213,12 +217,21 @@ clean-out:
 
 # incflat vs xatlas (tools/compare/compare.py): every clean shared mesh, or
 # MESHES="fandisk elephant"; writes $(OUT)/compare/SUMMARY.md. Sets up
-# $(OUT)/compare-venv (numpy, scipy, xatlas) on first use.
+# $(OUT)/compare-venv (numpy, scipy, xatlas) on first use; then the quad meshes
+# beside Instant Meshes and QuadriFlow (compare-quads below).
 MESHES ?=
 COMPARE_ARGS ?=
 .PHONY: compare
 compare: build
 	python3 tools/compare/compare.py --out $(OUT)/compare --venv $(OUT)/compare-venv $(if $(strip $(MESHES)),--meshes "$(MESHES)") $(COMPARE_ARGS)
+	python3 tools/compare/quads.py --out $(OUT)/compare --venv $(OUT)/compare-venv $(if $(strip $(QUAD_MESHES)),--meshes "$(QUAD_MESHES)")
+
+# Our quad meshes beside Instant Meshes and QuadriFlow (tools/compare/quads.py),
+# their targets tuned to our quad count, scored by evalquad: fandisk and kitten
+# or QUAD_MESHES="..."; writes $(OUT)/compare/quads.md.
+.PHONY: compare-quads
+compare-quads: build
+	python3 tools/compare/quads.py --out $(OUT)/compare --venv $(OUT)/compare-venv $(if $(strip $(QUAD_MESHES)),--meshes "$(QUAD_MESHES)")
 
 # Corpus run (tools/corpus/corpus.py): make run on every mesh of ../shared/meshes,
 # each under a timeout; writes out/corpus/CORPUS.md and corpus.json and fails

@@ -6,6 +6,7 @@ mod grid;
 mod history;
 mod page;
 mod plots;
+mod quads;
 mod render;
 mod report;
 
@@ -24,7 +25,10 @@ use clap::Parser;
 /// histogram, fraction below 0.2), `history.png` (flattening: |Omega|,
 /// unflattened vertices and energy per step; rounding energy per step; ARAP
 /// energy per iteration), and `index.html` with every picture embedded and the
-/// metrics table. Files are written atomically.
+/// metrics table; with --grid the grid map's pictures, with --quads the quad
+/// mesh's (`quads_<view>.png`, `quads_distortion_front.png`) and, with
+/// --peer-quads, other quad meshes of the same input beside it. Files are
+/// written atomically.
 ///
 /// Exit codes: 0 success; 1 I/O error; 2 invalid input (bad or mismatched
 /// artifacts).
@@ -46,6 +50,13 @@ struct Args {
     /// The GRID artifact (integer-grid map) of the same mesh, if made.
     #[arg(long)]
     grid: Option<PathBuf>,
+    /// The QUAD artifact (quad-extract) of the same mesh, if made.
+    #[arg(long)]
+    quads: Option<PathBuf>,
+    /// Another quad mesh of the same input to show beside ours, as
+    /// `LABEL=path.obj` (a peer remesher's output); repeatable.
+    #[arg(long = "peer-quads", value_name = "LABEL=OBJ")]
+    peer_quads: Vec<String>,
     /// Output folder.
     #[arg(short, long)]
     out_dir: PathBuf,
@@ -62,6 +73,8 @@ fn main() -> ExitCode {
         param: &args.param,
         candidates: args.candidates.as_deref(),
         grid: args.grid.as_deref(),
+        quads: args.quads.as_deref(),
+        peer_quads: &args.peer_quads,
         out_dir: &args.out_dir,
     };
     incflat_stage::run("incflat-report", || report::report(&files, args.size))

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use incflat_artifact::{candidates::Candidates, cones::Cones, grid::Grid, mesh::Mesh, param::Param};
+use incflat_artifact::{candidates::Candidates, cones::Cones, grid::Grid, mesh::Mesh, param::Param, quads::Quads};
 use incflat_mesh::{HalfedgeId, ManifoldMesh};
 use incflat_stage::{note, Run, StageError};
 
@@ -41,6 +41,10 @@ pub(crate) struct Files<'a> {
     pub(crate) param: &'a Path,
     pub(crate) candidates: Option<&'a Path>,
     pub(crate) grid: Option<&'a Path>,
+    /// The QUAD artifact, if made.
+    pub(crate) quads: Option<&'a Path>,
+    /// Peer quad meshes, `LABEL=path.obj`.
+    pub(crate) peer_quads: &'a [String],
     pub(crate) out_dir: &'a Path,
 }
 
@@ -58,7 +62,24 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
         Some(g) => Some(run.input::<Grid>(g, "grid")?.payload),
         None => None,
     };
+    let quads = match args.quads {
+        Some(q) => Some(run.input::<Quads>(q, "quads")?.payload),
+        None => None,
+    };
+    let mut peers = Vec::new();
+    for spec in args.peer_quads {
+        let Some((label, path)) = spec.split_once('=') else {
+            return Err(bad(format!("--peer-quads `{spec}`: expected LABEL=path.obj")));
+        };
+        peers.push((label.to_string(), std::path::PathBuf::from(path)));
+    }
     let (m, k, p) = (&m.payload, &k.payload, &p.payload);
+    if let Some(q) = &quads {
+        let nv = q.positions.len();
+        if q.quads.iter().flatten().any(|&v| v as usize >= nv) || q.distortion.len() != q.quads.len() {
+            return Err(bad("the QUAD artifact refers to vertices it does not have".into()));
+        }
+    }
     if let Some(g) = &grid {
         if g.corner_uv.len() != 3 * nf_of(m) || g.distortion.len() != nf_of(m) {
             return Err(bad(format!(
@@ -177,6 +198,10 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
             size,
         )?);
         extra_rows = crate::grid::rows(g);
+    }
+    if let Some(q) = &quads {
+        images.extend(crate::quads::images(args.out_dir, q, &peers, size)?);
+        extra_rows.extend(crate::quads::rows(q));
     }
     let html = crate::page::page(m, k, p, cand.as_ref().map(|c| &c.payload), &images, &extra_rows);
     let index = args.out_dir.join("index.html");
