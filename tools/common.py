@@ -203,6 +203,20 @@ DIRTY_FOLDERS = {"dirty"}       # not clean: the corpus's deliberately broken in
 BIG_MESHES = {"igea_268k"}      # left out of the default sets unless asked for
 
 
+def ensure_libigl(python, log=None) -> bool:
+    """Whether `python` can import igl (libigl's Python package, which the
+    quad evaluator needs for its fidelity and orientation checks), after a
+    `pip install libigl` when it cannot."""
+    probe = [str(python), "-c", "import igl"]
+    if subprocess.run(probe, capture_output=True).returncode == 0:
+        return True
+    if log:
+        log(f"pip install libigl for {python}")
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "libigl"],
+                   capture_output=True, text=True, env=child_env())
+    return subprocess.run(probe, capture_output=True).returncode == 0
+
+
 def load_index(meshes_dir: Path) -> dict:
     """index.json of the shared meshes: {name: entry} in the file's order."""
     idx = json.loads((Path(meshes_dir) / "index.json").read_text())

@@ -9,6 +9,11 @@ achieved quad counts, the attempts, the mean distortion of the integer-grid
 map beside that of the seamless map it was made from (the same collapsed
 cones), and the independent evaluator's `--quantized` verdict (integral
 translations and cone UVs, seamless, flipped and degenerate UV triangles).
+At every density it also extracts the quad mesh (`make quads`) and scores it
+with `evalquad.py` (libigl is installed with pip when missing): quads,
+irregular vertices against the cones, inverted quad corners, quads facing
+against the input, scaled Jacobian, Hausdorff distance, the per-quad
+distortion (Fig. 11) and the quad-extract stage's own time (median of 3).
 
 Then, at the default density, it times the integer-grid stage against
 arap-global on the same (collapsed) cones, the stage that made its input: the
@@ -40,7 +45,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import common  # noqa: E402
-from common import REPO, child_env, ensure_python_packages, inspect_json, prebuilt_make_args  # noqa: E402
+from common import REPO, child_env, ensure_libigl, ensure_python_packages, inspect_json, prebuilt_make_args  # noqa: E402
 
 BEGIN = "<!-- section k: tools/bench/grid_bench.py -->"
 END = "<!-- end of section k -->"
@@ -62,7 +67,7 @@ def mesh_path(shared: Path, name: str) -> Path | None:
 
 
 def make_grid(bin_dir: Path, mesh: Path, out: Path, grid_args: str) -> tuple[bool, str]:
-    argv = ["make", "-s", *prebuilt_make_args(bin_dir), "grid", f"MESH={mesh}", f"OUT={out}"]
+    argv = ["make", "-s", *prebuilt_make_args(bin_dir), "grid", "quads", f"MESH={mesh}", f"OUT={out}"]
     if grid_args:
         argv.append(f"GRID_ARGS={grid_args}")
     r = subprocess.run(argv, cwd=REPO, capture_output=True, text=True, env=child_env())
@@ -117,7 +122,31 @@ def one_density(bin_dir: Path, evaluator: Path, name: str, mesh: Path, work: Pat
                               (f"{raw['degenerate']} degenerate", raw["degenerate"] == 0)) if not v]
         row["eval"] = "valid" if not bad else ", ".join(bad)
     row["dir"], row["gdir"] = str(d), str(gdir)
+    row["quads"] = quad_row(bin_dir, evaluator.parent / "evalquad.py", d, gdir, mesh)
     return row
+
+
+def quad_row(bin_dir: Path, evalquad: Path, d: Path, gdir: Path, mesh: Path) -> dict:
+    """evalquad.py on quads.obj, the QUAD summary and quad-extract's time."""
+    doc, err = inspect_json(bin_dir / "incflat-inspect", gdir / "quads.art")
+    if doc is None:
+        return {"error": err}
+    s = doc["summary"]
+    argv = [str(bin_dir / "quad-extract"), "--mesh", str(d / "mesh.art"), "--grid", str(gdir / "grid.art"),
+            "--output", str(gdir / "quads-timing.art")]
+    ts = [t for t in (timed(argv) for _ in range(3)) if t is not None]
+    r = subprocess.run([sys.executable, str(evalquad), str(gdir / "quads.obj"), "--input", str(mesh), "--json"],
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        return {"error": "evalquad failed"}
+    e = json.loads(r.stdout)
+    return {"quads": s["quads"], "irregular": e["irregular"]["interior"], "cones": s["irregular"]["count"],
+            "pure": e["counts"]["quad_fraction"] == 1 and e["topology_matches_input"] is True,
+            "inverted": e["quad_shape"]["inverted_corners"], "sj_min": e["quad_shape"]["scaled_jacobian_min"],
+            "against": e.get("orientation", {}).get("against_input"),
+            "hausdorff": e.get("fidelity", {}).get("hausdorff"),
+            "mean": s["distortion"]["mean"], "p95": s["distortion"]["p95"],
+            "time": statistics.median(ts) if ts else None}
 
 
 def timed(argv: list[str]) -> float | None:
@@ -149,7 +178,7 @@ def time_pair(bin_dir: Path, d: Path, runs: int, scratch: Path) -> dict:
 
 
 def section(rows: list[dict], times: dict, runs: int) -> str:
-    out = [BEGIN, "## (k) Integer-grid maps (`make grid`)", ""]
+    out = [BEGIN, "## (k) Integer-grid maps and quad meshes (`make grid`, `make quads`)", ""]
     out.append(f"Run {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())} on {platform.node() or 'this host'} "
                f"({platform.machine()}, the machine of the run above), `python3 tools/bench/grid_bench.py`. "
                "Default density: `max(4000, 400 per cone)` quads; then 4 and 16 times fewer. Cones: before and "
@@ -167,6 +196,26 @@ def section(rows: list[dict], times: dict, runs: int) -> str:
         out.append(f"| {r['mesh']} | {r['grid_args']} | {r['cones_before']} → {r['cones_after']} | "
                    f"{r['requested']:.0f} | {r['achieved']:.0f} | {r['attempts']} | {r['mean']:.4f} | "
                    f"{r['seamless']:.4f} | {ratio:.3f} | {r['eval']} |")
+    out += ["", coarse_reading(rows)]
+    out += ["", "Quad meshes of those maps (`make quads`), scored by `evalquad.py`: pure quad with the input's "
+            "topology; irregular vertices (evalquad) against the cones (the QUAD artifact); inverted quad corners "
+            "and quads facing against the input (3D shape); scaled Jacobian minimum; Hausdorff distance (bounding-box "
+            "diagonals); per-quad distortion mean / 95th percentile; quad-extract's own wall time (median of 3).",
+            "", "| mesh | density | quads | pure, topology | irregular / cones | inverted corners | against input | "
+            "SJ min | Hausdorff | distortion mean / p95 | quad-extract (s) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        q = r.get("quads")
+        if not q:
+            continue
+        if "error" in q:
+            out.append(f"| {r['mesh']} | {r['grid_args']} | failed: {q['error']} |" + " |" * 8)
+            continue
+        hd = f"{q['hausdorff']:.2e}" if q["hausdorff"] is not None else "–"
+        t = f"{q['time']:.3f}" if q["time"] is not None else "–"
+        out.append(f"| {r['mesh']} | {r['grid_args']} | {q['quads']} | {'yes' if q['pure'] else 'NO'} | "
+                   f"{q['irregular']} / {q['cones']} | {q['inverted']} | {q['against']} | {q['sj_min']:.3f} | {hd} | "
+                   f"{q['mean']:.4f} / {q['p95']:.4f} | {t} |")
     out += ["", f"Time at the default density, integer-grid (A) against arap-global (B) on the same collapsed "
             f"cones (the stage that made its input), whole processes, wall seconds, {runs} runs each after a "
             "warm-up, in turn A B A B; ratio: the median of the pair-by-pair A/B (min to max).", "",
@@ -179,6 +228,23 @@ def section(rows: list[dict], times: dict, runs: int) -> str:
                        f"{t['ratio_min']:.2f} – {t['ratio_max']:.2f} |")
     out += ["", END]
     return "\n".join(out) + "\n"
+
+
+def coarse_reading(rows: list[dict]) -> str:
+    """What the density sweep says about coarse rounding (the paper's open problem), from the rows."""
+    by = {}
+    for r in rows:
+        if "error" not in r and r.get("seamless"):
+            by.setdefault(r["mesh"], []).append(r["mean"] / r["seamless"])
+    if not by:
+        return ""
+    parts = [f"{m} {' → '.join(f'{x:.2f}' for x in v)}" for m, v in by.items()]
+    return ("Coarse rounding (grid distortion over the seamless map's, default → N/4 → N/16): " + "; ".join(parts)
+            + ". The greedy rounding moves every translation and cone by at most half a grid edge; that costs "
+            "little while a grid edge is small against the distances between cones, and more as the grid "
+            "coarsens: at N/16 a half-edge move is a sizable fraction of the feature sizes and cone spacing, "
+            "and cone pairs that the collapse cancels (the cones column) change the seamless map itself. "
+            "T-mesh quantization (QGP, Bi-MDF) chooses the integers jointly instead, which is where it pays off.")
 
 
 def splice(path: Path, text: str) -> None:
@@ -210,6 +276,7 @@ def main() -> int:
     except RuntimeError as e:
         log(str(e))
         return 1
+    ensure_libigl(sys.executable, log=log)
     bin_dir = Path(args.bin).resolve()
     work = Path(args.keep).resolve() if args.keep else Path(tempfile.mkdtemp(prefix="incflat-grid-bench-"))
     rows, times = [], {}

@@ -40,7 +40,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import common  # noqa: E402
-from common import REPO, child_env, ensure_python_packages, prebuilt_make_args, shared_dir  # noqa: E402
+from common import REPO, child_env, ensure_libigl, ensure_python_packages, prebuilt_make_args, shared_dir  # noqa: E402
 
 PEERS = {
     "instant-meshes": "Instant Meshes",
@@ -81,14 +81,15 @@ def venv_python(venv: Path) -> Path:
     if not py.exists():
         log(f"creating virtual environment {common.rel(venv)}")
         subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True)
-    ensure_python_packages(py, ["numpy", "scipy"], log=log)
-    probe = "import igl, pyinstantmeshes, pyQuadriFlow"
-    if subprocess.run([str(py), "-c", probe], capture_output=True).returncode != 0:
-        log("pip install libigl pyinstantmeshes pyquadriflow")
-        r = subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "libigl",
-                            "pyinstantmeshes", "pyquadriflow"], capture_output=True, text=True, env=child_env())
+    ensure_python_packages(py, ["numpy", "scipy", "pyinstantmeshes"], log=log)
+    if not ensure_libigl(py, log=log):
+        raise RuntimeError("libigl cannot be installed")
+    if subprocess.run([str(py), "-c", "import pyQuadriFlow"], capture_output=True).returncode != 0:
+        log("pip install pyquadriflow")
+        r = subprocess.run([str(py), "-m", "pip", "install", "--quiet", "--disable-pip-version-check",
+                            "pyquadriflow"], capture_output=True, text=True, env=child_env())
         if r.returncode != 0:
-            raise RuntimeError(f"pip install failed: {(r.stderr or r.stdout).strip()[-800:]}")
+            raise RuntimeError(f"pip install pyquadriflow failed: {(r.stderr or r.stdout).strip()[-800:]}")
     return py
 
 

@@ -26,7 +26,7 @@ import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from common import REPO, child_env, ensure_python_packages, inspect_json, shared_dir  # noqa: E402
+from common import REPO, child_env, ensure_libigl, ensure_python_packages, inspect_json, shared_dir  # noqa: E402
 
 FIXTURES = ["fixtures/meshes/double_torus.obj"]           # shipped
 SHARED = ["small/bunny_1k.obj", "small/torus_4k.obj"]     # below ../shared/meshes
@@ -46,10 +46,7 @@ def main() -> int:
     except RuntimeError as e:
         print(f"grid-eval: the evaluator's dependencies are missing: {e}", file=sys.stderr)
         return 1
-    if subprocess.run([sys.executable, "-c", "import igl"], capture_output=True).returncode != 0:
-        print("grid-eval: pip install libigl (the quad evaluator's fidelity and orientation checks)")
-        subprocess.run([sys.executable, "-m", "pip", "install", "--quiet", "--disable-pip-version-check", "libigl"],
-                       capture_output=True, text=True, env=child_env())
+    ensure_libigl(sys.executable, log=lambda m: print(f"grid-eval: {m}"))
     meshes = [(rel, REPO / rel) for rel in FIXTURES]
     meshes += [(rel, shared / "meshes" / rel) for rel in SHARED if (shared / "meshes" / rel).is_file()]
     work = Path(tempfile.mkdtemp(prefix="incflat-grid-eval-"))

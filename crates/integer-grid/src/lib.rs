@@ -547,6 +547,11 @@ fn round_at(
     }
 }
 
+/// Inverted or degenerate triangles plus fans of the wrong winding.
+fn folds(inp: &Inputs<'_>, space: &SeamlessSpace, frames: &FaceData<Frame>, uv: &[c64]) -> u64 {
+    invalid_triangles(inp.mesh, space, frames, uv) + winding_defects(inp.mesh, space, inp.seams.cones, uv)
+}
+
 /// The invalid triangles and fans of the linearized map of each grid offset
 /// at `s`: the offsets in the order to try them, fewest first (ties keep
 /// [`OFFSETS`]' order). A jump with fewer folds is a shorter, safer walk.
@@ -566,8 +571,7 @@ fn offset_order(
     for (i, &o) in OFFSETS.iter().enumerate() {
         let (_, s, (_, uv)) = round_at(inp, space, lat, red, rounder, (s, o), requested, cfg)?;
         let frames = scaled_frames(frames1, s);
-        let bad =
-            invalid_triangles(inp.mesh, space, &frames, &uv) + winding_defects(inp.mesh, space, inp.seams.cones, &uv);
+        let bad = folds(inp, space, &frames, &uv);
         scored.push((bad, i, o));
     }
     scored.sort_by_key(|&(bad, i, _)| (bad, i));
@@ -602,8 +606,7 @@ fn attempt(
     // winding (no fold to repair, so no branch point can appear); otherwise
     // the seamless map at this scale (fold-free) and the walk to the integers.
     let (x_jump, uv_jump) = jump;
-    let direct = invalid_triangles(mesh, space, &frames, &uv_jump) == 0
-        && winding_defects(mesh, space, inp.seams.cones, &uv_jump) == 0;
+    let direct = folds(inp, space, &frames, &uv_jump) == 0;
     let mut x: Vec<c64> = if direct {
         x_jump
     } else {
@@ -621,11 +624,7 @@ fn attempt(
         refined.repair_rounds += more.repair_rounds;
     }
     let uv = map_of(mesh, space, lat, &x, &rounded.y);
-    let invalid = if reached {
-        invalid_triangles(mesh, space, &frames, &uv) + winding_defects(mesh, space, inp.seams.cones, &uv)
-    } else {
-        0
-    };
+    let invalid = if reached { folds(inp, space, &frames, &uv) } else { 0 };
     Ok(GridMapParts {
         scale: s,
         quads: uv_area(mesh, space, &uv),

@@ -10,32 +10,13 @@ use incflat_stage::StageError;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::grid::Image;
-use crate::render::{self, View, VIEWS};
+use crate::render::{self, cross, dot, normalize, View, VIEWS};
 
 /// A quad mesh to draw: positions, quads (or polygons), per-face colours.
 pub(crate) struct QuadScene<'a> {
     pub positions: &'a [[f64; 3]],
     pub faces: &'a [Vec<u32>],
     pub colors: Option<&'a [[u8; 3]]>,
-}
-
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn normalize(a: [f64; 3]) -> [f64; 3] {
-    let n = dot(a, a).sqrt();
-    if n > 0.0 {
-        [a[0] / n, a[1] / n, a[2] / n]
-    } else {
-        a
-    }
 }
 
 /// Interior valences of a closed polygon mesh: the number of faces around
