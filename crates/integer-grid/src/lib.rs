@@ -34,15 +34,17 @@
 //!    extension of a dense factorization, no sparse solve), repeat. Once all
 //!    are fixed, the translations and cones are determined; the vertex
 //!    references follow from one sparse solve.
-//! 5. **Validity** ([`refine`]): a fold-free walk from the seamless map to
-//!    the rounded integers (translations moved along the linearized response
-//!    as far as no triangle degenerates, vertex references relaxed by
-//!    incflat-arap's guarded L-BFGS, repeated), then the ARAP energy itself
-//!    minimized over the vertex references with the integers fixed. A map with a
-//!    flipped or degenerate triangle is never written: the stage retries at a
-//!    slightly finer density (up to `max_attempts`), says so in a warning and
-//!    records requested and achieved quad counts; with no valid attempt it
-//!    fails (exit code 3).
+//! 5. **Validity** ([`refine`]): the rounded linear map itself when it is
+//!    valid, otherwise a fold-free walk from the seamless map to the rounded
+//!    integers (translations moved along the linearized response as far as
+//!    no triangle degenerates, vertex references relaxed by incflat-arap's
+//!    guarded L-BFGS, repeated); then the ARAP energy itself minimized over
+//!    the vertex references with the integers fixed. A map with a flipped or
+//!    degenerate triangle is never written: the stage retries with the grid
+//!    shifted by half a unit (the offset whose rounded linear map has fewer
+//!    folds goes first), then slightly finer (up to `max_attempts`), says so
+//!    in a warning and records requested and achieved quad counts; with no
+//!    valid attempt it fails (exit code 3).
 //!
 //! **Why greedy rounding** (not QGP's T-mesh quantization): at the densities
 //! of a few thousand quads and finer the rounding moves every integer by at
