@@ -7,7 +7,7 @@
 #   make run ARAP_CONFIG=config/arap-global-unguarded.toml   # no fan weights, no step guard (cone fans may fold)
 #   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
 #                                                              # (a non-default density: out/<name>/grid-quads-4000/)
-#   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.map.json
+#   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.glb, quads.map.json
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make digests / digests-check  # artifact SHA-256s before / after a refactor
@@ -66,9 +66,9 @@ grid: $(GDIR)/grid.obj $(GDIR)/grid.glb
 # The quad mesh read off the integer-grid map (QEx): irregular vertices only at
 # the cones; quads.map.json gives each quad vertex's input face and barycentric
 # coordinates.
-quads: $(GDIR)/quads.obj $(GDIR)/quads.map.json
+quads: $(GDIR)/quads.obj $(GDIR)/quads.glb $(GDIR)/quads.map.json
 	@$(MAKE) --no-print-directory $(GDIR)/report/index.html
-	@echo "incflat: $(MESH) quad mesh: $(GDIR)/quads.obj (sources of its vertices: $(GDIR)/quads.map.json; report $(GDIR)/report/index.html)"
+	@echo "incflat: $(MESH) quad mesh: $(GDIR)/quads.obj, $(GDIR)/quads.glb (sources of its vertices: $(GDIR)/quads.map.json; report $(GDIR)/report/index.html)"
 
 # Runs every time; cargo relinks a binary only when its code changed, so a stage
 # reruns exactly when its own binary (or an input) is newer than its output.
@@ -138,6 +138,9 @@ $(GDIR)/quads.art: $(DIR)/mesh.art $(GDIR)/grid.art $(BIN)/quad-extract
 
 $(GDIR)/quads.obj: $(GDIR)/quads.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export-quads --quads $< --obj $@
+
+$(GDIR)/quads.glb: $(GDIR)/quads.art $(BIN)/mesh-io
+	$(BIN)/mesh-io export-quads --quads $< --glb $@
 
 $(GDIR)/quads.map.json: $(GDIR)/quads.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export-quads --quads $< --map $@

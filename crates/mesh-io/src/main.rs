@@ -1,6 +1,8 @@
 //! The `mesh-io` binary: `mesh-io import` reads a mesh file, validates and
 //! cleans it, prints the report and writes the MESH artifact; `mesh-io export`
-//! writes the final parametrization (MESH + PARM) as OBJ with `vt` and/or GLB.
+//! writes the final parametrization (MESH + PARM or GRID) as OBJ with `vt`
+//! and/or GLB; `mesh-io export-quads` writes a QUAD artifact as OBJ, GLB and
+//! its vertex map.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -82,6 +84,10 @@ enum Command {
         /// The OBJ file to write (atomically).
         #[arg(long)]
         obj: Option<PathBuf>,
+        /// The GLB file to write (atomically): each quad as two triangles,
+        /// `TEXCOORD_0` the integer corner UVs (v flipped to 1 - v).
+        #[arg(long)]
+        glb: Option<PathBuf>,
         /// The JSON map to write (atomically).
         #[arg(long)]
         map: Option<PathBuf>,
@@ -111,6 +117,8 @@ fn main() -> ExitCode {
             };
             export_files(&mesh, uvs, obj.as_deref(), glb.as_deref())
         }
-        Command::ExportQuads { quads, obj, map } => export_quads(&quads, obj.as_deref(), map.as_deref()),
+        Command::ExportQuads { quads, obj, glb, map } => {
+            export_quads(&quads, obj.as_deref(), glb.as_deref(), map.as_deref())
+        }
     })
 }

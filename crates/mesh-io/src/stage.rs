@@ -158,10 +158,15 @@ pub fn export_files(mesh: &Path, uvs: Uvs<'_>, obj: Option<&Path>, glb: Option<&
 /// `mesh-io export-quads`: the QUAD artifact as an OBJ with integer `vt`
 /// corners and/or its vertex sources as JSON. The source mesh's file name
 /// comes from the QUAD artifact (no mesh is read).
-pub fn export_quads(quads: &Path, obj: Option<&Path>, map: Option<&Path>) -> Result<(), StageError> {
-    if obj.is_none() && map.is_none() {
+pub fn export_quads(
+    quads: &Path,
+    obj: Option<&Path>,
+    glb: Option<&Path>,
+    map: Option<&Path>,
+) -> Result<(), StageError> {
+    if obj.is_none() && glb.is_none() && map.is_none() {
         return Err(StageError::input(anyhow::anyhow!(
-            "nothing to write: give --obj and/or --map"
+            "nothing to write: give --obj, --glb and/or --map"
         )));
     }
     let art = incflat_artifact::read_artifact::<incflat_artifact::quads::Quads>(quads)
@@ -179,6 +184,18 @@ pub fn export_quads(quads: &Path, obj: Option<&Path>, map: Option<&Path>) -> Res
     }
     if let Some(i) = q.quads.iter().position(|f| f.iter().any(|&v| v as usize >= n)) {
         return Err(bad(format!("quad {i} refers to a vertex beyond the {n} vertices")));
+    }
+    // vt: every distinct integer corner once, in order of first use.
+    let mut vt_index = std::collections::BTreeMap::new();
+    let mut vts: Vec<[i64; 2]> = Vec::new();
+    let mut face_vt = Vec::with_capacity(q.quads.len());
+    for uv in &q.quad_uv {
+        face_vt.push(uv.map(|c| {
+            *vt_index.entry(c).or_insert_with(|| {
+                vts.push(c);
+                vts.len() - 1
+            })
+        }));
     }
     if let Some(path) = obj {
         let mut out = String::new();
@@ -198,18 +215,6 @@ pub fn export_quads(quads: &Path, obj: Option<&Path>, map: Option<&Path>) -> Res
             let f = crate::write_obj::format_f64;
             let _ = writeln!(out, "v {} {} {}", f(p[0]), f(p[1]), f(p[2]));
         }
-        // vt: every distinct integer corner once, in order of first use.
-        let mut vt_index = std::collections::BTreeMap::new();
-        let mut vts = Vec::new();
-        let mut face_vt = Vec::with_capacity(q.quads.len());
-        for uv in &q.quad_uv {
-            face_vt.push(uv.map(|c| {
-                *vt_index.entry(c).or_insert_with(|| {
-                    vts.push(c);
-                    vts.len()
-                })
-            }));
-        }
         for c in &vts {
             let _ = writeln!(out, "vt {} {}", c[0], c[1]);
         }
@@ -218,16 +223,36 @@ pub fn export_quads(quads: &Path, obj: Option<&Path>, map: Option<&Path>) -> Res
                 out,
                 "f {}/{} {}/{} {}/{} {}/{}",
                 f[0] + 1,
-                t[0],
+                t[0] + 1,
                 f[1] + 1,
-                t[1],
+                t[1] + 1,
                 f[2] + 1,
-                t[2],
+                t[2] + 1,
                 f[3] + 1,
-                t[3]
+                t[3] + 1
             );
         }
         incflat_stage::write_file(path, out.as_bytes())?;
+        note(&format!("mesh-io: wrote {}", path.display()));
+    }
+    if let Some(path) = glb {
+        // glTF has no quads: each quad as the triangles (0, 1, 2), (0, 2, 3).
+        let tris: Vec<[u32; 3]> = q
+            .quads
+            .iter()
+            .flat_map(|f| [[f[0], f[1], f[2]], [f[0], f[2], f[3]]])
+            .collect();
+        let tri_uv: Vec<[u32; 3]> = face_vt
+            .iter()
+            .flat_map(|t| {
+                let t = t.map(|i| i as u32);
+                [[t[0], t[1], t[2]], [t[0], t[2], t[3]]]
+            })
+            .collect();
+        let uvs: Vec<[f64; 2]> = vts.iter().map(|c| [c[0] as f64, c[1] as f64]).collect();
+        let bytes = crate::write_glb::glb_with_uvs(&q.positions, &tris, &uvs, &tri_uv)
+            .map_err(|e| StageError::of(e, format!("writing `{}`", path.display())))?;
+        incflat_stage::write_file(path, &bytes)?;
         note(&format!("mesh-io: wrote {}", path.display()));
     }
     if let Some(path) = map {

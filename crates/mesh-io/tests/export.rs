@@ -90,3 +90,66 @@ fn a_non_finite_unused_vertex_falls_back_to_the_mesh_vertices() {
     assert!(!text.contains("nan") && !text.contains("NaN"), "{text}");
     assert_eq!(write_and_read(&text).positions.len(), 3);
 }
+
+/// `export-quads` of the golden cube's QUAD artifact: the OBJ has its 98
+/// vertices, 96 quads with integer vt; the GLB two triangles per quad; the
+/// map one source per vertex, each reproducing the vertex from its face.
+#[test]
+fn export_quads_writes_obj_glb_and_map() {
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/artifacts");
+    let dir = tempfile::tempdir().unwrap();
+    let (obj, glb, map) = (
+        dir.path().join("q.obj"),
+        dir.path().join("q.glb"),
+        dir.path().join("q.json"),
+    );
+    mesh_io::stage::export_quads(&root.join("v1/cube.quads.art"), Some(&obj), Some(&glb), Some(&map)).unwrap();
+    let text = std::fs::read_to_string(&obj).unwrap();
+    let count = |p: &str| text.lines().filter(|l| l.starts_with(p)).count();
+    assert_eq!((count("v "), count("f ")), (98, 96));
+    assert!(text
+        .lines()
+        .filter(|l| l.starts_with("vt "))
+        .all(|l| l.split_whitespace().skip(1).all(|t| t.parse::<i64>().is_ok())));
+    assert!(text
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .all(|l| l.split_whitespace().count() == 5));
+    let b = std::fs::read(&glb).unwrap();
+    let n = u32::from_le_bytes([b[12], b[13], b[14], b[15]]) as usize;
+    let j: serde_json::Value = serde_json::from_slice(&b[20..20 + n]).unwrap();
+    let counts: Vec<u64> = j["accessors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a["count"].as_u64().unwrap())
+        .collect();
+    assert_eq!(counts[2], 96 * 2 * 3, "{counts:?}");
+    let m: serde_json::Value = serde_json::from_slice(&std::fs::read(&map).unwrap()).unwrap();
+    let vs = m["vertices"].as_array().unwrap();
+    assert_eq!(vs.len(), 98);
+    let mesh = incflat_artifact::read_artifact::<incflat_artifact::mesh::Mesh>(&root.join("v2/cube.mesh.art"))
+        .unwrap()
+        .payload;
+    let positions: Vec<[f64; 3]> = text
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .map(|l| {
+            let c: Vec<f64> = l.split_whitespace().skip(1).map(|t| t.parse().unwrap()).collect();
+            [c[0], c[1], c[2]]
+        })
+        .collect();
+    for (v, p) in vs.iter().zip(&positions) {
+        let f = mesh.faces[v["face"].as_u64().unwrap() as usize];
+        let bary: Vec<f64> = v["bary"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        for k in 0..3 {
+            let x: f64 = (0..3).map(|i| bary[i] * mesh.positions[f[i] as usize][k]).sum();
+            assert!((x - p[k]).abs() < 1e-12);
+        }
+    }
+}

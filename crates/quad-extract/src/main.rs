@@ -11,7 +11,7 @@ use clap::Parser;
 ///
 /// Writes the QUAD artifact: quad vertices on the input surface with the input
 /// face and barycentric coordinates each came from, quads with integer corner
-/// UVs, per-quad distortion; `mesh-io export-quads` turns it into an OBJ and a
+/// UVs, per-quad distortion; `mesh-io export-quads` turns it into an OBJ, a GLB and a
 /// JSON map of the sources.
 ///
 /// Exit codes: 0 success; 1 I/O or internal error (a GRID artifact that is
