@@ -356,24 +356,28 @@ pub fn integer_grid(inp: &Inputs<'_>, density: Density, cfg: &GridConfig) -> Res
     // The quad count an attempt aims at: the request, or more after an
     // attempt that found no valid map.
     let mut aim = requested;
-    let offsets = offset_order(inp, &space, &lat, &red, &rounder, &frames1, s0, requested, cfg)?;
+    let solver = Solver {
+        inp,
+        space: &space,
+        lat: &lat,
+        red: &red,
+        rounder: &rounder,
+        frames1: &frames1,
+        cfg,
+    };
+    // The offsets in the order to try them, with their roundings at the
+    // requested scale (the first attempts at that scale reuse them).
+    let mut offsets = solver.offset_order(s0, requested)?;
     for a in 0..cfg.max_attempts {
         // The global translation is free in the energy; an invalid attempt
         // first tries the grid shifted by half a unit (other integers), then
         // a finer grid.
-        let offset = offsets[(a as usize) % offsets.len()];
-        let parts = attempt(
-            inp,
-            &space,
-            &lat,
-            &red,
-            &rounder,
-            &frames1,
-            &start,
-            (s, offset),
-            aim,
-            cfg,
-        )?;
+        let (offset, pre) = &mut offsets[(a as usize) % OFFSETS.len()];
+        let jump = match pre.take() {
+            Some(j) if s == s0 && aim == requested => j,
+            _ => solver.round_at(s, *offset, aim)?,
+        };
+        let parts = solver.attempt(jump, &start)?;
         attempts.push(Attempt {
             scale: parts.scale,
             quads: parts.quads,
@@ -517,125 +521,124 @@ struct GridMapParts {
     refined: Refined,
 }
 
-/// The greedy rounding at scale `s` with the grid shifted by `offset`,
-/// rescaled (at most four times) until the linearized map's area is within
-/// half the quad tolerance of `requested`: the rounding, its scale, and the
-/// linearized energy's minimizer for it (unknowns and UVs).
-#[allow(clippy::type_complexity)]
-fn round_at(
-    inp: &Inputs<'_>,
-    space: &SeamlessSpace,
-    lat: &Lattice,
-    red: &reduced::Reduced,
-    rounder: &Rounder,
-    (mut s, offset): (f64, c64),
-    requested: f64,
-    cfg: &GridConfig,
-) -> Result<(round::Rounded, f64, (Vec<c64>, Vec<c64>)), GridError> {
-    let mesh = inp.mesh;
-    let mut tries = 0;
-    loop {
-        let rounded = rounder.round(lat, s, offset)?;
-        let x_t = &rounded.y[..lat.n_t];
-        let mut x = red.vertex_refs(s, x_t);
-        x.extend_from_slice(x_t);
-        let uv = map_of(mesh, space, lat, &x, &rounded.y);
-        let area = uv_area(mesh, space, &uv);
-        tries += 1;
-        if tries >= 4 || area.is_nan() || area <= 0.0 || (area / requested - 1.0).abs() <= 0.5 * cfg.quad_tolerance {
-            return Ok((rounded, s, (x, uv)));
-        }
-        s *= (requested / area).sqrt();
-    }
+/// What every attempt shares: the inputs and the pieces that do not depend
+/// on the scale.
+struct Solver<'a, 'b> {
+    inp: &'a Inputs<'b>,
+    space: &'a SeamlessSpace,
+    lat: &'a Lattice,
+    red: &'a reduced::Reduced,
+    rounder: &'a Rounder,
+    frames1: &'a FaceData<Frame>,
+    cfg: &'a GridConfig,
 }
 
-/// Inverted or degenerate triangles plus fans of the wrong winding.
-fn folds(inp: &Inputs<'_>, space: &SeamlessSpace, frames: &FaceData<Frame>, uv: &[c64]) -> u64 {
-    invalid_triangles(inp.mesh, space, frames, uv) + winding_defects(inp.mesh, space, inp.seams.cones, uv)
-}
-
-/// The invalid triangles and fans of the linearized map of each grid offset
-/// at `s`: the offsets in the order to try them, fewest first (ties keep
-/// [`OFFSETS`]' order). A jump with fewer folds is a shorter, safer walk.
-#[allow(clippy::too_many_arguments)]
-fn offset_order(
-    inp: &Inputs<'_>,
-    space: &SeamlessSpace,
-    lat: &Lattice,
-    red: &reduced::Reduced,
-    rounder: &Rounder,
-    frames1: &FaceData<Frame>,
+/// A rounding at one scale and grid offset and the linearized energy's
+/// minimizer for its integers (unknowns `x`, UVs `uv`).
+struct Jump {
+    rounded: round::Rounded,
     s: f64,
-    requested: f64,
-    cfg: &GridConfig,
-) -> Result<[c64; 2], GridError> {
-    let mut scored = Vec::with_capacity(OFFSETS.len());
-    for (i, &o) in OFFSETS.iter().enumerate() {
-        let (_, s, (_, uv)) = round_at(inp, space, lat, red, rounder, (s, o), requested, cfg)?;
-        let frames = scaled_frames(frames1, s);
-        let bad = folds(inp, space, &frames, &uv);
-        scored.push((bad, i, o));
-    }
-    scored.sort_by_key(|&(bad, i, _)| (bad, i));
-    Ok([scored[0].2, scored[1].2])
+    x: Vec<c64>,
+    uv: Vec<c64>,
 }
 
-/// Rounds at `s` (adjusted until the linear map's area is within half the
-/// quad tolerance of the request, at most four times), then minimizes.
-#[allow(clippy::too_many_arguments)]
-fn attempt(
-    inp: &Inputs<'_>,
-    space: &SeamlessSpace,
-    lat: &Lattice,
-    red: &reduced::Reduced,
-    rounder: &Rounder,
-    frames1: &FaceData<Frame>,
-    start: &Start,
-    (s, offset): (f64, c64),
-    requested: f64,
-    cfg: &GridConfig,
-) -> Result<GridMapParts, GridError> {
-    let mesh = inp.mesh;
-    let (rounded, s, jump) = round_at(inp, space, lat, red, rounder, (s, offset), requested, cfg)?;
-    let frames = scaled_frames(frames1, s);
-    let p = ArapProblem {
-        mesh,
-        space,
-        frames: &frames,
-    };
-    // The start: the linearized energy's minimizer for the rounded integers
-    // when it has no inverted or degenerate triangle and every fan its
-    // winding (no fold to repair, so no branch point can appear); otherwise
-    // the seamless map at this scale (fold-free) and the walk to the integers.
-    let (x_jump, uv_jump) = jump;
-    let direct = folds(inp, space, &frames, &uv_jump) == 0;
-    let mut x: Vec<c64> = if direct {
-        x_jump
-    } else {
-        start.x.iter().map(|v| v * s).collect()
-    };
-    let mut refined = Refined {
-        history: vec![incflat_arap::energy::energy_and_rotations(mesh, space, &frames, &space.expand(&x)).0],
-        ..Default::default()
-    };
-    let reached = direct || refine::continuation(p, red, &mut x, &rounded.y[..lat.n_t], cfg, &mut refined);
-    if reached {
-        let more = refine::refine(p, red, &mut x, inp.seams.cones, cfg)?;
-        refined.history.extend(more.history);
-        refined.iterations += more.iterations;
-        refined.repair_rounds += more.repair_rounds;
+impl Solver<'_, '_> {
+    /// The greedy rounding at scale `s` with the grid shifted by `offset`,
+    /// rescaled (at most four times) until the linearized map's area is
+    /// within half the quad tolerance of `requested`.
+    fn round_at(&self, mut s: f64, offset: c64, requested: f64) -> Result<Jump, GridError> {
+        let (mesh, space, lat) = (self.inp.mesh, self.space, self.lat);
+        let mut tries = 0;
+        loop {
+            let rounded = self.rounder.round(lat, s, offset)?;
+            let x_t = &rounded.y[..lat.n_t];
+            let mut x = self.red.vertex_refs(s, x_t);
+            x.extend_from_slice(x_t);
+            let uv = map_of(mesh, space, lat, &x, &rounded.y);
+            let area = uv_area(mesh, space, &uv);
+            tries += 1;
+            if tries >= 4
+                || area.is_nan()
+                || area <= 0.0
+                || (area / requested - 1.0).abs() <= 0.5 * self.cfg.quad_tolerance
+            {
+                return Ok(Jump { rounded, s, x, uv });
+            }
+            s *= (requested / area).sqrt();
+        }
     }
-    let uv = map_of(mesh, space, lat, &x, &rounded.y);
-    let invalid = if reached { folds(inp, space, &frames, &uv) } else { 0 };
-    Ok(GridMapParts {
-        scale: s,
-        quads: uv_area(mesh, space, &uv),
-        invalid,
-        stalled: !reached,
-        uv,
-        steps: rounded.steps,
-        refined,
-    })
+
+    /// Inverted or degenerate triangles plus fans of the wrong winding.
+    fn folds(&self, frames: &FaceData<Frame>, uv: &[c64]) -> u64 {
+        let (mesh, space) = (self.inp.mesh, self.space);
+        invalid_triangles(mesh, space, frames, uv) + winding_defects(mesh, space, self.inp.seams.cones, uv)
+    }
+
+    /// The grid offsets in the order to try them, each with its rounding at
+    /// `s`: fewest folds of the rounded linear map first (ties keep
+    /// [`OFFSETS`]' order). A jump with fewer folds is a shorter, safer walk.
+    fn offset_order(&self, s: f64, requested: f64) -> Result<Vec<(c64, Option<Jump>)>, GridError> {
+        let mut scored = Vec::with_capacity(OFFSETS.len());
+        for (i, &o) in OFFSETS.iter().enumerate() {
+            let jump = self.round_at(s, o, requested)?;
+            let bad = self.folds(&scaled_frames(self.frames1, jump.s), &jump.uv);
+            scored.push((bad, i, o, jump));
+        }
+        scored.sort_by_key(|&(bad, i, _, _)| (bad, i));
+        Ok(scored.into_iter().map(|(_, _, o, j)| (o, Some(j))).collect())
+    }
+
+    /// Minimizes from a rounding: its linear map when valid, otherwise the
+    /// walk from the seamless map `start`; then the ARAP energy with the
+    /// integers fixed.
+    fn attempt(&self, jump: Jump, start: &Start) -> Result<GridMapParts, GridError> {
+        let (inp, space, lat, red, cfg) = (self.inp, self.space, self.lat, self.red, self.cfg);
+        let mesh = inp.mesh;
+        let Jump {
+            rounded,
+            s,
+            x: x_jump,
+            uv: uv_jump,
+        } = jump;
+        let frames = scaled_frames(self.frames1, s);
+        let p = ArapProblem {
+            mesh,
+            space,
+            frames: &frames,
+        };
+        // The start: the linearized energy's minimizer for the rounded integers
+        // when it has no inverted or degenerate triangle and every fan its
+        // winding (no fold to repair, so no branch point can appear); otherwise
+        // the seamless map at this scale (fold-free) and the walk to the integers.
+        let direct = self.folds(&frames, &uv_jump) == 0;
+        let mut x: Vec<c64> = if direct {
+            x_jump
+        } else {
+            start.x.iter().map(|v| v * s).collect()
+        };
+        let mut refined = Refined {
+            history: vec![incflat_arap::energy::energy_and_rotations(mesh, space, &frames, &space.expand(&x)).0],
+            ..Default::default()
+        };
+        let reached = direct || refine::continuation(p, red, &mut x, &rounded.y[..lat.n_t], cfg, &mut refined);
+        if reached {
+            let more = refine::refine(p, red, &mut x, inp.seams.cones, cfg)?;
+            refined.history.extend(more.history);
+            refined.iterations += more.iterations;
+            refined.repair_rounds += more.repair_rounds;
+        }
+        let uv = map_of(mesh, space, lat, &x, &rounded.y);
+        let invalid = if reached { self.folds(&frames, &uv) } else { 0 };
+        Ok(GridMapParts {
+            scale: s,
+            quads: uv_area(mesh, space, &uv),
+            invalid,
+            stalled: !reached,
+            uv,
+            steps: rounded.steps,
+            refined,
+        })
+    }
 }
 
 /// Measures the written attempt: integer values, deviations, metrics.
