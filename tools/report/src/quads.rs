@@ -10,7 +10,7 @@ use incflat_stage::StageError;
 use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::grid::Image;
-use crate::render::{self, cross, dot, normalize, View, VIEWS};
+use crate::render::{self, cross, dot, normalize, Camera, View, VIEWS};
 
 /// A quad mesh to draw: positions, quads (or polygons), per-face colours.
 pub(crate) struct QuadScene<'a> {
@@ -39,25 +39,9 @@ pub(crate) fn valences(n: usize, faces: &[Vec<u32>]) -> Vec<u32> {
 pub(crate) fn render_quads(scene: &QuadScene<'_>, view: &View, size: u32) -> Option<Pixmap> {
     let mut pix = Pixmap::new(size, size)?;
     pix.fill(Color::WHITE);
-    let dir = normalize(view.dir);
-    let right = normalize(cross(dir, view.up));
-    let up = cross(right, dir);
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for &p in scene.positions {
-        let (x, y) = (dot(p, right), dot(p, up));
-        lo = [lo[0].min(x), lo[1].min(y)];
-        hi = [hi[0].max(x), hi[1].max(y)];
-    }
-    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-300);
-    let scale = 0.92 * f64::from(size) / extent;
-    let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-    let half = 0.5 * f64::from(size);
-    let screen = |p: [f64; 3]| -> (f32, f32) {
-        (
-            (half + scale * (dot(p, right) - cx)) as f32,
-            (half - scale * (dot(p, up) - cy)) as f32,
-        )
-    };
+    let cam = Camera::fit(scene.positions, view, size);
+    let dir = cam.dir;
+    let screen = |p: [f64; 3]| cam.screen(p);
     let normal = |f: &Vec<u32>| {
         let p: Vec<[f64; 3]> = f.iter().map(|&v| scene.positions[v as usize]).collect();
         let mut n = [0.0; 3];
@@ -102,10 +86,10 @@ pub(crate) fn render_quads(scene: &QuadScene<'_>, view: &View, size: u32) -> Opt
         }
         let mut pb = PathBuilder::new();
         let s0 = screen(scene.positions[f[0] as usize]);
-        pb.move_to(s0.0, s0.1);
+        pb.move_to(s0[0], s0[1]);
         for &v in &f[1..] {
             let s = screen(scene.positions[v as usize]);
-            pb.line_to(s.0, s.1);
+            pb.line_to(s[0], s[1]);
         }
         pb.close();
         let Some(path) = pb.finish() else { continue };
@@ -130,7 +114,7 @@ pub(crate) fn render_quads(scene: &QuadScene<'_>, view: &View, size: u32) -> Opt
             continue;
         }
         let s = screen(scene.positions[v]);
-        let Some(circle) = PathBuilder::from_circle(s.0, s.1, r) else {
+        let Some(circle) = PathBuilder::from_circle(s[0], s[1], r) else {
             continue;
         };
         match k {

@@ -174,6 +174,57 @@ fn ray_hits(o: [f64; 3], d: [f64; 3], tri: [[f64; 3]; 3], t_min: f64) -> bool {
     dot(e2, q) * inv > t_min
 }
 
+/// An orthographic camera along a view, fitted to a point set's bounding box
+/// in a square of `size` pixels (92% of it).
+pub(crate) struct Camera {
+    /// Viewing direction (unit).
+    pub dir: [f64; 3],
+    right: [f64; 3],
+    up: [f64; 3],
+    /// The larger side of the bounding box across the view.
+    pub extent: f64,
+    scale: f64,
+    centre: [f64; 2],
+    half: f64,
+}
+
+impl Camera {
+    pub(crate) fn fit(positions: &[[f64; 3]], view: &View, size: u32) -> Camera {
+        let dir = normalize(view.dir);
+        let right = normalize(cross(dir, view.up));
+        let right = if dot(right, right) > 0.0 {
+            right
+        } else {
+            normalize(cross(dir, [1.0, 0.0, 0.0]))
+        };
+        let up = cross(right, dir);
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for &p in positions {
+            let (x, y) = (dot(p, right), dot(p, up));
+            lo = [lo[0].min(x), lo[1].min(y)];
+            hi = [hi[0].max(x), hi[1].max(y)];
+        }
+        let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-300);
+        Camera {
+            dir,
+            right,
+            up,
+            extent,
+            scale: 0.92 * f64::from(size) / extent,
+            centre: [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+            half: 0.5 * f64::from(size),
+        }
+    }
+
+    /// Pixel coordinates of a point.
+    pub(crate) fn screen(&self, p: [f64; 3]) -> [f32; 2] {
+        [
+            (self.half + self.scale * (dot(p, self.right) - self.centre[0])) as f32,
+            (self.half - self.scale * (dot(p, self.up) - self.centre[1])) as f32,
+        ]
+    }
+}
+
 /// Renders one view, `size` pixels square, on a white background.
 pub(crate) fn render(
     scene: &Scene<'_>,
@@ -184,31 +235,9 @@ pub(crate) fn render(
 ) -> Option<Pixmap> {
     let mut pix = Pixmap::new(size, size)?;
     pix.fill(Color::WHITE);
-    let dir = normalize(view.dir);
-    let right = normalize(cross(dir, view.up));
-    let right = if dot(right, right) > 0.0 {
-        right
-    } else {
-        normalize(cross(dir, [1.0, 0.0, 0.0]))
-    };
-    let up = cross(right, dir);
-    // Fit the bounding box.
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for &p in scene.positions {
-        let (x, y) = (dot(p, right), dot(p, up));
-        lo = [lo[0].min(x), lo[1].min(y)];
-        hi = [hi[0].max(x), hi[1].max(y)];
-    }
-    let extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-300);
-    let scale = 0.92 * f64::from(size) / extent;
-    let (cx, cy) = (0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]));
-    let half = 0.5 * f64::from(size);
-    let screen = |p: [f64; 3]| -> [f32; 2] {
-        [
-            (half + scale * (dot(p, right) - cx)) as f32,
-            (half - scale * (dot(p, up) - cy)) as f32,
-        ]
-    };
+    let cam = Camera::fit(scene.positions, view, size);
+    let (dir, extent) = (cam.dir, cam.extent);
+    let screen = |p: [f64; 3]| cam.screen(p);
     // Back to front by the depth of the centroid.
     let mut order: Vec<(f64, usize)> = scene
         .faces
