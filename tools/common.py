@@ -27,6 +27,7 @@ import signal
 import statistics
 import struct
 import subprocess
+import sys
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -201,6 +202,19 @@ def ensure_python_packages(python, packages: list[str], log=None) -> dict:
 # --- the shared meshes -----------------------------------------------------------------------------------------
 DIRTY_FOLDERS = {"dirty"}       # not clean: the corpus's deliberately broken inputs
 BIG_MESHES = {"igea_268k"}      # left out of the default sets unless asked for
+
+
+def venv_python(venv: Path, log=None) -> Path:
+    """The python of the virtual environment `venv`, created with `python3 -m
+    venv` when missing. Raises RuntimeError when it cannot be created."""
+    py = Path(venv) / "bin" / "python"
+    if not py.exists():
+        if log:
+            log(f"creating virtual environment {rel(venv)}")
+        r = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True, env=child_env())
+        if r.returncode != 0:
+            raise RuntimeError(f"python3 -m venv {venv} failed: {r.stderr.strip()[-500:]}")
+    return py
 
 
 def ensure_libigl(python, log=None) -> bool:

@@ -133,13 +133,7 @@ def last_error(log_path: Path, stdout: str = "") -> str:
 def ensure_venv(venv: Path) -> tuple[Path, dict]:
     """venv's python with numpy, scipy and xatlas; creates/installs as needed.
     Raises RuntimeError when that is impossible (the tool cannot work then)."""
-    py = venv / "bin" / "python"
-    if not py.exists():
-        log(f"creating virtual environment {rel(venv)}")
-        r = subprocess.run([sys.executable, "-m", "venv", str(venv)], capture_output=True, text=True,
-                           env=common.child_env())
-        if r.returncode != 0:
-            raise RuntimeError(f"python3 -m venv {venv} failed: {r.stderr.strip()[-500:]}")
+    py = common.venv_python(venv, log)
     return py, common.ensure_python_packages(py, PIP_PACKAGES, log)
 
 

@@ -77,10 +77,8 @@ def log(msg: str) -> None:
 
 
 def venv_python(venv: Path) -> Path:
-    py = venv / "bin" / "python"
-    if not py.exists():
-        log(f"creating virtual environment {common.rel(venv)}")
-        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, capture_output=True)
+    """The comparison's virtual environment with numpy, scipy, libigl and the two peers."""
+    py = common.venv_python(venv, log)
     ensure_python_packages(py, ["numpy", "scipy", "pyinstantmeshes"], log=log)
     if not ensure_libigl(py, log=log):
         raise RuntimeError("libigl cannot be installed")

@@ -85,16 +85,12 @@ def main() -> int:
                 "no degenerate triangle": raw["degenerate"] == 0,
                 "quad count within 5%": bool(req and got and abs(got / req - 1.0) <= 0.05),
             }
-            bad = [k for k, ok in checks.items() if not ok]
             line = (f"grid-eval: {rel}: {got:.0f} quads of {req:.0f}, translations off by "
                     f"{q['translation_integrality_deviation_max']:.1e}, cones by "
                     f"{q['cone_uv_integrality_deviation_max']:.1e}, flipped {raw['flipped']}, "
                     f"degenerate {raw['degenerate']}")
-            if bad:
-                print(f"{line}: FAILED ({', '.join(bad)})", file=sys.stderr)
+            if not verdict(line, checks):
                 failed.append(name)
-            else:
-                print(f"{line}: ok")
             if not check_quads(shared / "eval" / "evalquad.py", rel, mesh, work / name, int(g["cones"])):
                 failed.append(f"{name} (quads)")
     finally:
@@ -122,11 +118,16 @@ def check_quads(evaluator: Path, rel: str, mesh: Path, d: Path, n_cones: int) ->
         f"irregular vertices = the {n_cones} cones": irr == n_cones,
         "orientation measured (libigl)": against is not None,
     }
-    bad = [k for k, ok in checks.items() if not ok]
     line = (f"grid-eval: {rel}: {q['counts']['quads']} quads, {irr} irregular ({n_cones} cones), "
             f"{shape['inverted_corners']} inverted corners, {against} against the input, "
             f"scaled Jacobian min {shape['scaled_jacobian_min']:.3f}, "
             f"Hausdorff {q.get('fidelity', {}).get('hausdorff', float('nan')):.2e}")
+    return verdict(line, checks)
+
+
+def verdict(line: str, checks: dict) -> bool:
+    """Prints `line` with ok, or FAILED and the checks that failed; whether all passed."""
+    bad = [k for k, ok in checks.items() if not ok]
     if bad:
         print(f"{line}: FAILED ({', '.join(bad)})", file=sys.stderr)
         return False

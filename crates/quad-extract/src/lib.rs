@@ -192,10 +192,12 @@ pub fn extract(
             twin[offset[i] + j] = offset[bi] + bj;
         }
     }
+    // The grid point of half-edge `h` (the one whose slots hold it).
+    let loc_of = |h: usize| offset.partition_point(|&o| o <= h) - 1;
     for h in 0..n_he {
         let t = twin[h];
         if t >= n_he || twin[t] != h {
-            let i = offset.partition_point(|&o| o <= h) - 1;
+            let i = loc_of(h);
             return Err(ExtractError::Inconsistent(format!(
                 "the grid edge {} of grid point {:?} is not traced back from its other end",
                 h - offset[i],
@@ -203,7 +205,6 @@ pub fn extract(
             )));
         }
     }
-    let loc_of = |h: usize| offset.partition_point(|&o| o <= h) - 1;
     // next: at the tip, the clockwise neighbour of the twin.
     let next = |h: usize| {
         let t = twin[h];
@@ -236,7 +237,7 @@ pub fn extract(
                 locs[i]
             )));
         }
-        quads.push(cycle.map_quad(|h| loc_of(h) as u32));
+        quads.push([0, 1, 2, 3].map(|k| loc_of(cycle[k]) as u32));
         let i = loc_of(h0);
         let s = &slots[i][h0 - offset[i]];
         let p = [s.start[0] >> fm.bits, s.start[1] >> fm.bits];
@@ -283,16 +284,6 @@ pub fn extract(
         bits: fm.bits,
         n_edges,
     })
-}
-
-trait MapQuad {
-    fn map_quad(&self, f: impl Fn(usize) -> u32) -> [u32; 4];
-}
-
-impl MapQuad for Vec<usize> {
-    fn map_quad(&self, f: impl Fn(usize) -> u32) -> [u32; 4] {
-        [f(self[0]), f(self[1]), f(self[2]), f(self[3])]
-    }
 }
 
 fn source_of(mesh: &ManifoldMesh, fm: &fixed::FixedMap, l: Loc) -> Source {
