@@ -21,6 +21,21 @@
 //! and `u = tail(h)` on its right. With `g` the halfedge of `f_m` on the entry
 //! edge, `next(h) == g` means the pivot `tip(h) = tail(g)` is on the left, and
 //! `next(g) == h` that the pivot `tip(g) = tail(h)` is on the right.
+//!
+//! Why `d_m beta_m`: orient each crossed edge from the walk's right endpoint
+//! to its left one. In a face with its pivot on the left this frame turns
+//! counter-clockwise by `beta_m`, on the right clockwise by `beta_m`, while a
+//! parallel-transported vector does not turn; the frame always points to the
+//! walk's left, so over a closed chain it turns exactly as the walk does, and
+//! the transport rotation is `-sum d_m beta_m` modulo `2 pi`.
+//!
+//! A chain that *folds back*, entering and leaving `f_m` through the same edge
+//! (`f_{m-1} == f_{m+1}`), swaps the edge's right and left endpoints: the frame
+//! turns by `pi`. The generator chains along a boundary fold exactly at an
+//! *ear*, a boundary vertex with a single face, where the walk (boundary on
+//! its right) turns left around the boundary's convex corner, so a fold
+//! counts `+pi`. (Counting it as `0` puts the holonomy off by `pi` modulo
+//! `2 pi` on every boundary loop with an odd number of ears.)
 
 use incflat_mesh::{CornerData, FaceId, HalfedgeId, ManifoldMesh};
 
@@ -48,7 +63,9 @@ pub fn chain_holonomy(mesh: &ManifoldMesh, angles: &CornerData<f64>, faces: &[Fa
         };
         if g == h {
             // Entering and leaving through the same edge (a chain that folds back
-            // on itself, f_{m-1} == f_{m+1}): no turn inside this face.
+            // on itself, f_{m-1} == f_{m+1}): the walk turns around by pi, to its
+            // left (see the module docs).
+            turning += std::f64::consts::PI;
             continue;
         }
         if mesh.next(h) == g {
