@@ -50,7 +50,7 @@ GDIR    := $(DIR)$(if $(GRID_TAG),/grid-$(GRID_TAG),)
 STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global integer-grid quad-extract incflat-inspect incflat-report
 
 .PHONY: run grid quads report build test lint fixtures inspect clean-out
-run: $(DIR)/param.obj $(DIR)/param.glb $(DIR)/report/index.html
+run: $(DIR)/param.obj $(DIR)/param.glb $(DIR)/repair.json $(DIR)/report/index.html
 	@echo "incflat: $(MESH) parametrized: $(DIR)/param.obj, $(DIR)/param.glb (artifacts in $(DIR)/)"
 	@echo "incflat: report: $(DIR)/report/index.html"
 
@@ -107,6 +107,9 @@ $(DIR)/param.art: $(DIR)/mesh.art $(DIR)/cones.art $(DIR)/field.art $(ARAP_CONFI
 
 $(DIR)/param.obj: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --obj $@
+
+$(DIR)/repair.json: $(DIR)/mesh.art $(BIN)/mesh-io
+	$(BIN)/mesh-io repair-map --mesh $(DIR)/mesh.art --output $@
 
 $(DIR)/param.glb: $(DIR)/mesh.art $(DIR)/param.art $(BIN)/mesh-io
 	$(BIN)/mesh-io export --mesh $(DIR)/mesh.art --param $(DIR)/param.art --glb $@

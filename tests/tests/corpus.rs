@@ -1,7 +1,9 @@
-//! Corpus test: every mesh in `../shared/meshes` either loads with the
-//! topology that its `index.json` records, or fails with the expected typed
-//! error; no panic. Clean meshes also go through discrete-geometry, with
-//! Gauss-Bonnet, generator counts and the cut-to-disk check.
+//! Corpus test: every mesh in `../shared/meshes` loads. A clean one has the
+//! topology that its `index.json` records; a dirty one is repaired with the
+//! findings its defect calls for, and with `strict` fails with the expected
+//! typed error instead; no panic. Every loaded mesh also goes through
+//! discrete-geometry, with Gauss-Bonnet, generator counts and the cut-to-disk
+//! check.
 //!
 //! Skipped (with a note) when the shared folder is missing; set
 //! `INCFLAT_SHARED` to use another location.
@@ -15,12 +17,13 @@ use incflat_mesh::VertexData;
 use mesh_io::{clean, input::read_path, CleanOptions, MeshError};
 use serde_json::Value;
 
-/// What the dirty meshes must give without `--weld`, by name.
-fn expected_error(name: &str) -> Option<&'static str> {
+/// What the dirty meshes must give with `strict` (without `--weld`), and the
+/// finding that repairs it by default, by name.
+fn expected_error(name: &str) -> Option<(&'static str, &'static str)> {
     Some(match name {
-        "beetle_sutherland" | "bunny_trimesh" | "degenerated" | "fan3" => "NonManifoldEdge",
-        "cow_nmvertex" | "hourglass_ico" | "teapot" => "NonManifoldVertex",
-        "moebius" => "NonOrientable",
+        "beetle_sutherland" | "bunny_trimesh" | "degenerated" | "fan3" => ("NonManifoldEdge", "non-manifold-edges"),
+        "cow_nmvertex" | "hourglass_ico" | "teapot" => ("NonManifoldVertex", "non-manifold-vertices"),
+        "moebius" => ("NonOrientable", "non-orientable"),
         _ => return None,
     })
 }
@@ -64,17 +67,41 @@ fn shared_corpus_topology_and_errors() {
             m["F"].as_u64().unwrap(),
             "{name}: file faces"
         );
-        let result = clean(&read.raw, &CleanOptions::default());
-        match (expected_error(name), result) {
-            (Some(want), Err(e)) => {
+        let strict = CleanOptions {
+            strict: true,
+            ..Default::default()
+        };
+        let repaired = clean(&read.raw, &CleanOptions::default());
+        match (expected_error(name), clean(&read.raw, &strict)) {
+            (Some((want, _)), Err(e)) => {
                 assert_eq!(variant(&e), want, "{name}: {e}");
                 assert!(
                     e.to_string().contains("line "),
                     "{name}: the message must name the line: {e}"
                 );
             }
-            (Some(want), Ok(_)) => panic!("{name}: expected {want}, but it loaded"),
+            (Some((want, _)), Ok(_)) => panic!("{name}: expected {want} with strict, but it loaded"),
             (None, Err(e)) => panic!("{name}: unexpected error {e}"),
+            (None, Ok(c)) => {
+                let r = repaired.as_ref().unwrap_or_else(|e| panic!("{name}: {e}"));
+                assert_eq!(
+                    (&r.faces, &r.positions),
+                    (&c.faces, &c.positions),
+                    "{name}: repair changed a clean mesh"
+                );
+            }
+        }
+        match (expected_error(name), repaired) {
+            (_, Err(e)) => panic!("{name}: repair failed: {e}"),
+            (Some((_, code)), Ok(c)) => {
+                let f = c.findings.iter().find(|f| f.code == code);
+                assert!(
+                    f.is_some_and(|f| f.count > 0),
+                    "{name}: no {code} finding: {:?}",
+                    c.findings
+                );
+                check_geometry(name, &c);
+            }
             (None, Ok(c)) => {
                 n_ok += 1;
                 let unref = m["unreferenced_vertices"].as_u64().unwrap();

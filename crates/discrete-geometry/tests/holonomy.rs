@@ -142,6 +142,9 @@ fn boundary_loops_with_an_odd_number_of_ears_have_the_planar_holonomy() {
         assert_eq!(folds, 1, "loop {boundary_loop}");
         let a = chain_holonomy(&m, g.corner_angles(), &gl.faces).unwrap();
         let want = if outer { 0.0 } else { 4.0 * PI };
-        assert!((a - want).abs() < 1e-12, "loop {boundary_loop} (outer: {outer}): {a} vs {want}");
+        assert!(
+            (a - want).abs() < 1e-12,
+            "loop {boundary_loop} (outer: {outer}): {a} vs {want}"
+        );
     }
 }

@@ -67,13 +67,16 @@ pub mod v1 {
     pub struct Mesh {
         /// Input file.
         pub source: Source,
-        /// Vertex positions (len = #V), in input order with dropped vertices removed.
+        /// Vertex positions (len = #V), in input order with dropped vertices
+        /// removed, then the vertices split off by repair.
         pub positions: Vec<[f64; 3]>,
         /// Triangles as 0-based vertex indices, counter-clockwise, consistently
         /// oriented (len = #F), in input order.
         pub faces: Vec<[u32; 3]>,
         /// For each vertex, the input vertex it came from (the smallest one when
-        /// welded); strictly increasing.
+        /// welded): strictly increasing, except for the vertices that repair
+        /// split off a non-manifold vertex, which come last (see
+        /// [`Mesh::is_split_copy`]).
         pub input_vertex: Vec<u32>,
         /// For each input vertex, its vertex here, or `u32::MAX` if dropped
         /// (len = `source.n_input_vertices`).
@@ -106,13 +109,16 @@ pub mod v2 {
     pub struct Mesh {
         /// Input file.
         pub source: Source,
-        /// Vertex positions (len = #V), in input order with dropped vertices removed.
+        /// Vertex positions (len = #V), in input order with dropped vertices
+        /// removed, then the vertices split off by repair.
         pub positions: Vec<[f64; 3]>,
         /// Triangles as 0-based vertex indices, counter-clockwise, consistently
         /// oriented (len = #F), in input order.
         pub faces: Vec<[u32; 3]>,
         /// For each vertex, the input vertex it came from (the smallest one when
-        /// welded); strictly increasing.
+        /// welded): strictly increasing, except for the vertices that repair
+        /// split off a non-manifold vertex, which come last (see
+        /// [`Mesh::is_split_copy`]).
         pub input_vertex: Vec<u32>,
         /// For each input vertex, its vertex here, or `u32::MAX` if dropped
         /// (len = `source.n_input_vertices`).
@@ -151,18 +157,31 @@ pub mod v2 {
     }
 
     impl Mesh {
-        /// The input file's vertex list: every input vertex's position, in
-        /// input order, and for each vertex here its index in that list. `None`
-        /// when it cannot be restored (a v1 artifact, or lengths that disagree).
+        /// Whether vertex `v` was split off a non-manifold input vertex by
+        /// repair (the input vertex's own vertex is `vertex_of_input`).
+        pub fn is_split_copy(&self, v: usize) -> bool {
+            self.input_vertex
+                .get(v)
+                .and_then(|&iv| self.vertex_of_input.get(iv as usize))
+                .is_some_and(|&own| own as usize != v)
+        }
+
+        /// The input file's vertex list, followed by the vertices repair split
+        /// off (in vertex order): every input vertex's position in input
+        /// order, then the copies' positions; and for each vertex here its
+        /// index in that list (the identity on the input's vertices when
+        /// nothing was split). `None` when it cannot be restored (a v1
+        /// artifact, or lengths that disagree).
         pub fn input_vertices(&self) -> Option<(Vec<[f64; 3]>, Vec<u32>)> {
             let n = usize::try_from(self.source.n_input_vertices).ok()?;
+            let copies = (0..self.positions.len()).filter(|&v| self.is_split_copy(v)).count();
             if self.vertex_of_input.len() != n
                 || self.input_vertex.len() != self.positions.len()
-                || self.positions.len() + self.other_input_positions.len() != n
+                || self.positions.len() + self.other_input_positions.len() != n + copies
             {
                 return None;
             }
-            let mut out = Vec::with_capacity(n);
+            let mut out = Vec::with_capacity(n + copies);
             let mut others = self.other_input_positions.iter();
             for (i, &v) in self.vertex_of_input.iter().enumerate() {
                 let own = self.input_vertex.get(v as usize).is_some_and(|&iv| iv as usize == i);
@@ -172,7 +191,14 @@ pub mod v2 {
                     *others.next()?
                 });
             }
-            Some((out, self.input_vertex.clone()))
+            let mut index = self.input_vertex.clone();
+            for v in 0..self.positions.len() {
+                if self.is_split_copy(v) {
+                    index[v] = u32::try_from(out.len()).ok()?;
+                    out.push(self.positions[v]);
+                }
+            }
+            Some((out, index))
         }
     }
 

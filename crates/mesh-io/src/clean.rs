@@ -16,16 +16,22 @@
 //! 8. coordinates of used vertices must be finite (error naming the vertex and line);
 //! 9. triangles with area at most `1e-12 * bbox_diagonal^2` are an error (their
 //!    cotangent weights are infinite) naming the face and its line;
-//! 10. an edge with more than two triangles is an error naming the edge;
+//! 10. faces are paired along their edges; an edge with more than two
+//!     triangles is split (`non-manifold-edges`);
 //! 11. orientation is made consistent per component by flipping the minority of
-//!     faces (`flipped-faces`, fixed); a non-orientable component is an error;
-//! 12. the faces around each vertex must form a single fan (error naming the vertex).
+//!     faces (`flipped-faces`, fixed); a non-orientable component is cut where
+//!     its orientation cannot agree (`non-orientable`);
+//! 12. a vertex whose faces form several fans is split into one vertex per fan
+//!     (`non-manifold-vertices`), the new vertices appended after the others.
 //!
+//! Steps 10-12 are [`crate::manifold`]; with [`CleanOptions::strict`] each of
+//! their defects is instead an error naming the first offending edge or vertex.
 //! Vertex and face order are kept: external cone files refer to input vertex
 //! indices, and [`Cleaned::vertex_of_input`] translates them.
 
 use incflat_mesh::{ManifoldMesh, TopologyError};
 
+use crate::manifold::{make_manifold, Names, Repairs};
 use crate::raw::RawMesh;
 
 /// Options of validation and cleaning.
@@ -40,6 +46,12 @@ pub struct CleanOptions {
     /// so artifacts of the default configuration do not change.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub reject_zero_area: bool,
+    /// Reject a surface that is not an orientable 2-manifold (non-manifold
+    /// edges or vertices, a non-orientable component) with an error naming the
+    /// first offending element, instead of repairing it (see
+    /// [`crate::manifold`]). Not serialized when false.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub strict: bool,
 }
 
 /// A finding of validation: what, how many, what was done, first examples.
@@ -125,7 +137,8 @@ pub struct Cleaned {
     pub faces: Vec<[u32; 3]>,
     /// Connectivity.
     pub mesh: ManifoldMesh,
-    /// For each vertex, its input vertex (strictly increasing).
+    /// For each vertex, its input vertex (strictly increasing, except for the
+    /// vertices split off by step 12, which come last).
     pub input_vertex: Vec<u32>,
     /// For each input vertex, its vertex or `u32::MAX` when dropped.
     pub vertex_of_input: Vec<u32>,
@@ -433,21 +446,21 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         ),
     );
 
-    // 10-11. Manifold edges and orientation.
-    let flipped = orient(&mut faces, &input_face, &input_vertex, raw)?;
-    report.add(
-        "flipped-faces",
-        "fixed",
-        flipped.len(),
-        examples(flipped.iter().map(|&f| {
-            let p = input_face[f] as usize;
-            format!("face {p} ({}) reversed", raw.polygon_location(p))
-        })),
-    );
-
-    // 12. Vertex manifoldness and connectivity.
+    // 10-12. Edge pairs, orientation and vertex fans (repaired unless strict).
+    let names = Names {
+        input_face: &input_face,
+        input_vertex: &input_vertex,
+        raw,
+    };
+    let fixed = make_manifold(&mut faces, positions.len(), opts.strict, &names)?;
+    report_repairs(&mut report, &fixed, &names);
+    let mut positions = positions;
+    for &v in &fixed.copies {
+        positions.push(positions[v as usize]);
+        input_vertex.push(input_vertex[v as usize]);
+    }
     let mesh = ManifoldMesh::new(positions.len(), &faces).map_err(|e| match e {
-        TopologyError::NonManifoldVertex { vertex, fans } => {
+        TopologyError::NonManifoldVertex { vertex, fans } if opts.strict => {
             let v = input_vertex[vertex.index()];
             MeshError::NonManifoldVertex {
                 vertex: v,
@@ -455,7 +468,7 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
                 fans,
             }
         }
-        // Everything else was excluded by the steps above.
+        // Everything else was excluded (or repaired) by the steps above.
         other => MeshError::Internal(other.to_string()),
     })?;
 
@@ -495,104 +508,62 @@ pub fn triangle_area(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
     0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt()
 }
 
-/// Checks edge manifoldness and makes orientation consistent per component
-/// (flipping the smaller class of faces; on a tie the class of the component's
-/// first face is kept). Returns the flipped faces.
-fn orient(
-    faces: &mut [[u32; 3]],
-    input_face: &[u32],
-    input_vertex: &[u32],
-    raw: &RawMesh,
-) -> Result<Vec<usize>, MeshError> {
-    let nf = faces.len();
-    // (min, max, face*3 + local) sorted: undirected edge groups.
-    let mut keys: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * nf);
-    for (f, t) in faces.iter().enumerate() {
-        for i in 0..3 {
-            let (a, b) = (t[i], t[(i + 1) % 3]);
-            keys.push((a.min(b), a.max(b), (3 * f + i) as u32));
-        }
-    }
-    keys.sort_unstable();
-    // adjacency: for each face slot, the neighbour slot.
-    let mut nbr = vec![u32::MAX; 3 * nf];
-    let mut g = 0;
-    while g < keys.len() {
-        let mut e = g + 1;
-        while e < keys.len() && keys[e].0 == keys[g].0 && keys[e].1 == keys[g].1 {
-            e += 1;
-        }
-        if e - g > 2 {
-            let mut ps: Vec<usize> = keys[g..e]
+/// The findings of [`make_manifold`], in a fixed order.
+fn report_repairs(report: &mut Report, fixed: &Repairs, names: &Names<'_>) {
+    report.add(
+        "flipped-faces",
+        "fixed",
+        fixed.flipped.len(),
+        examples(fixed.flipped.iter().map(|&f| format!("{} reversed", names.face(f)))),
+    );
+    report.add(
+        "non-manifold-edges",
+        "split",
+        fixed.split_edges.len(),
+        examples(fixed.split_edges.iter().map(|(a, b, fs)| {
+            format!(
+                "edge ({}, {}) is shared by {} faces ({})",
+                names.input_vertex[*a as usize],
+                names.input_vertex[*b as usize],
+                fs.len(),
+                fs.iter().take(4).map(|&f| names.face(f)).collect::<Vec<_>>().join(", ")
+            )
+        })),
+    );
+    report.add(
+        "non-orientable",
+        "cut",
+        fixed.cut.len(),
+        examples(fixed.cut.iter().map(|&(a, b, f, g)| {
+            format!(
+                "edge ({}, {}) between {} and {}",
+                names.input_vertex[a as usize],
+                names.input_vertex[b as usize],
+                names.face(f),
+                names.face(g)
+            )
+        })),
+    );
+    report.add(
+        "non-manifold-vertices",
+        "split",
+        fixed.split_vertices.len(),
+        examples(
+            fixed
+                .split_vertices
                 .iter()
-                .map(|k| input_face[(k.2 / 3) as usize] as usize)
-                .collect();
-            ps.dedup();
-            return Err(MeshError::NonManifoldEdge {
-                a: input_vertex[keys[g].0 as usize],
-                b: input_vertex[keys[g].1 as usize],
-                polygons: ps
-                    .iter()
-                    .map(|&p| format!("face {p} ({})", raw.polygon_location(p)))
-                    .collect(),
-            });
-        }
-        if e - g == 2 {
-            nbr[keys[g].2 as usize] = keys[g + 1].2;
-            nbr[keys[g + 1].2 as usize] = keys[g].2;
-        }
-        g = e;
-    }
-    // Parity BFS per component.
-    let mut parity = vec![u8::MAX; nf];
-    let mut flipped = Vec::new();
-    let mut stack = Vec::new();
-    for seed in 0..nf {
-        if parity[seed] != u8::MAX {
-            continue;
-        }
-        parity[seed] = 0;
-        let mut members = vec![seed];
-        stack.push(seed);
-        while let Some(f) = stack.pop() {
-            for i in 0..3 {
-                let s = nbr[3 * f + i];
-                if s == u32::MAX {
-                    continue;
-                }
-                let (g2, j) = ((s / 3) as usize, (s % 3) as usize);
-                // Same direction on the shared edge means opposite orientation classes.
-                let same_dir = faces[f][i] == faces[g2][j];
-                let want = parity[f] ^ u8::from(same_dir);
-                if parity[g2] == u8::MAX {
-                    parity[g2] = want;
-                    members.push(g2);
-                    stack.push(g2);
-                } else if parity[g2] != want {
-                    let (a, b) = (faces[f][i], faces[f][(i + 1) % 3]);
-                    let (p0, p1) = (input_face[f] as usize, input_face[g2] as usize);
-                    return Err(MeshError::NonOrientable {
-                        a: input_vertex[a as usize],
-                        b: input_vertex[b as usize],
-                        p0,
-                        l0: raw.polygon_location(p0),
-                        p1,
-                        l1: raw.polygon_location(p1),
-                    });
-                }
-            }
-        }
-        let ones = members.iter().filter(|&&f| parity[f] == 1).count();
-        let flip_class = if ones * 2 > members.len() { 0 } else { 1 };
-        for &f in &members {
-            if parity[f] == flip_class {
-                flipped.push(f);
-            }
-        }
-    }
-    flipped.sort_unstable();
-    for &f in &flipped {
-        faces[f].swap(1, 2);
-    }
-    Ok(flipped)
+                .map(|&(v, n)| format!("{} split into {n} vertices", names.vertex(v))),
+        ),
+    );
+    report.add(
+        "tangled-faces",
+        "detached",
+        fixed.detached.len(),
+        examples(
+            fixed
+                .detached
+                .iter()
+                .map(|&f| format!("{} detached from its neighbours", names.face(f))),
+        ),
+    );
 }

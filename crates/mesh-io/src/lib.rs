@@ -8,6 +8,7 @@ pub mod clean;
 pub mod convert;
 pub mod gltf_io;
 pub mod input;
+mod manifold;
 pub mod obj;
 pub mod off;
 pub mod ply;

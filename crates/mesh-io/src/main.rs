@@ -9,7 +9,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use incflat_stage::StageError;
-use mesh_io::stage::{export_files, export_quads, import_file, Uvs};
+use mesh_io::stage::{export_files, export_quads, import_file, repair_map, Uvs};
 use mesh_io::CleanOptions;
 
 /// Read, validate and convert triangle meshes.
@@ -29,14 +29,14 @@ enum Command {
     /// Read a mesh file (OBJ, OFF, PLY ASCII/binary, glTF/GLB), validate and clean
     /// it, and write the MESH artifact.
     ///
-    /// Cleaning keeps the input's vertex and face order; it triangulates polygons
-    /// (fan), drops faces that repeat a vertex, duplicate faces and unused
-    /// vertices, fixes inconsistent orientation, and reports exactly duplicated
-    /// positions (merged only with --weld), and reports zero-area faces (the
-    /// stages mollify the metric, so they parametrize; --reject-zero-area makes
-    /// them an error). It rejects non-finite coordinates, out-of-range indices,
-    /// non-manifold edges and vertices and non-orientable surfaces. Several
-    /// components are kept.
+    /// Cleaning keeps the input's vertex and face order. It triangulates
+    /// polygons, drops faces that repeat a vertex, duplicate faces and unused
+    /// vertices, fixes orientation, reports duplicated positions (merged with
+    /// --weld) and zero-area faces (mollified downstream), and repairs what is
+    /// not an orientable 2-manifold: non-manifold edges and vertices are split
+    /// (new vertices after the input's), a non-orientable component is cut.
+    /// Each repair is one report line. Non-finite coordinates and bad indices
+    /// are rejected. Several components are kept.
     Import {
         /// The mesh file; the format comes from the extension.
         input: PathBuf,
@@ -49,6 +49,10 @@ enum Command {
         /// Reject zero-area faces (an error naming the first) instead of reporting them.
         #[arg(long)]
         reject_zero_area: bool,
+        /// Reject non-manifold edges and vertices and non-orientable surfaces
+        /// (an error naming the first) instead of repairing them.
+        #[arg(long)]
+        strict: bool,
     },
     /// Write a parametrized mesh: the MESH artifact's triangles (the input's
     /// order) with the PARM artifact's per-corner UVs, as an OBJ with `vt` lines
@@ -71,6 +75,18 @@ enum Command {
         /// The GLB file to write (atomically).
         #[arg(long)]
         glb: Option<PathBuf>,
+    },
+    /// Write `repair.json`: for every `v` line of the exported OBJ (param.obj,
+    /// grid.obj) the input vertex it is, for every `f` line the input face it
+    /// came from (0-based), the import's findings, and `identity`: whether the
+    /// OBJ keeps the input's vertices and faces one to one.
+    RepairMap {
+        /// The MESH artifact.
+        #[arg(long)]
+        mesh: PathBuf,
+        /// The JSON file to write (atomically).
+        #[arg(short, long)]
+        output: PathBuf,
     },
     /// Write a quad mesh (the QUAD artifact of quad-extract) as an OBJ: `v`
     /// for every quad vertex, `vt` for the integer corner UVs (grid units),
@@ -102,7 +118,16 @@ fn main() -> ExitCode {
             output,
             weld,
             reject_zero_area,
-        } => import_file(&input, &output, &CleanOptions { weld, reject_zero_area }),
+            strict,
+        } => import_file(
+            &input,
+            &output,
+            &CleanOptions {
+                weld,
+                reject_zero_area,
+                strict,
+            },
+        ),
         Command::Export {
             mesh,
             param,
@@ -117,6 +142,7 @@ fn main() -> ExitCode {
             };
             export_files(&mesh, uvs, obj.as_deref(), glb.as_deref())
         }
+        Command::RepairMap { mesh, output } => repair_map(&mesh, &output),
         Command::ExportQuads { quads, obj, glb, map } => {
             export_quads(&quads, obj.as_deref(), glb.as_deref(), map.as_deref())
         }

@@ -336,6 +336,16 @@ pub fn write_obj_file(
     Ok(())
 }
 
+/// `mesh-io repair-map`: the `repair.json` of a MESH artifact (see
+/// [`crate::write_obj::repair_map_json`]).
+pub fn repair_map(mesh: &Path, output: &Path) -> Result<(), StageError> {
+    let mut run = Run::new("mesh-io", env!("CARGO_PKG_VERSION"));
+    let m = run.mesh(mesh)?;
+    incflat_stage::write_file(output, crate::write_obj::repair_map_json(&m.payload).as_bytes())?;
+    note(&format!("mesh-io: wrote {}", output.display()));
+    Ok(())
+}
+
 /// Writes a binary glTF with `TEXCOORD_0` atomically.
 pub fn write_glb_file(path: &Path, m: &dto::Mesh, uvs: &[[f64; 2]], face_uvs: &[[u32; 3]]) -> Result<(), StageError> {
     let bytes = crate::write_glb::glb_with_uvs(&m.positions, &m.faces, uvs, face_uvs)

@@ -126,6 +126,48 @@ pub fn obj_of_mesh(
     }
 }
 
+/// What `repair.json` says about an OBJ of [`obj_of_mesh`]: for each of its
+/// `v` lines the input vertex it is (0-based), for each `f` line the input
+/// face it came from, and whether both are the identity (the OBJ has the
+/// input's vertices and faces, one to one and in order).
+pub fn repair_map_json(m: &incflat_artifact::mesh::Mesh) -> String {
+    let vertices: Vec<u32> = match m.input_vertices() {
+        Some((all, index)) if all.iter().all(|q| q.iter().all(|x| x.is_finite())) => {
+            let n = m.vertex_of_input.len();
+            let mut v: Vec<u32> = (0..n as u32).collect();
+            v.resize(all.len(), 0);
+            for (mv, &line) in index.iter().enumerate() {
+                if line as usize >= n {
+                    v[line as usize] = m.input_vertex[mv];
+                }
+            }
+            v
+        }
+        _ => m.input_vertex.clone(),
+    };
+    let identity = vertices.len() as u64 == m.source.n_input_vertices
+        && vertices.iter().enumerate().all(|(i, &v)| v as usize == i)
+        && m.input_face.len() as u64 == m.source.n_input_polygons
+        && m.input_face.iter().enumerate().all(|(i, &f)| f as usize == i);
+    let findings: Vec<serde_json::Value> = m
+        .findings
+        .iter()
+        .map(|f| serde_json::json!({"code": f.code, "action": f.action, "count": f.count}))
+        .collect();
+    let doc = serde_json::json!({
+        "format": "incflat-repair",
+        "version": 1,
+        "source": m.source.file_name,
+        "identity": identity,
+        "findings": findings,
+        "vertices": vertices,
+        "faces": m.input_face,
+    });
+    let mut text = serde_json::to_string(&doc).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 #[cfg(test)]
 #[allow(clippy::unwrap_used)]
 mod tests {

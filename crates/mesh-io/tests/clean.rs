@@ -211,9 +211,38 @@ fn moebius_strip_is_not_orientable() {
         polys.push(vec![a0, b1, a1]);
     }
     let refs: Vec<&[i64]> = polys.iter().map(|v| v.as_slice()).collect();
-    let e = clean(&raw(&p, &refs), &CleanOptions::default()).unwrap_err();
+    let e = clean(&raw(&p, &refs), &STRICT).unwrap_err();
     assert!(matches!(e, MeshError::NonOrientable { .. }), "{e:?}");
     assert!(e.to_string().contains("not orientable"));
+    // Repaired: cut along one edge across the strip (the breadth-first fronts
+    // meet there), which leaves a disk: chi 0 -> 1, one boundary loop, and
+    // the cut edge's two vertices doubled.
+    let c = clean(&raw(&p, &refs), &CleanOptions::default()).unwrap();
+    let t = c.mesh.component_topology();
+    assert_eq!(t.len(), 1);
+    assert_eq!((t[0].euler_characteristic, t[0].n_boundary_loops), (1, 1));
+    assert_eq!(count(&c, "non-orientable"), 1);
+    assert_eq!(count(&c, "non-manifold-vertices"), 2);
+    assert_eq!(c.positions.len(), 2 * n + 2);
+    // The copies come last and name their input vertex.
+    assert_eq!(c.input_vertex.len(), 2 * n + 2);
+    assert!(c.input_vertex[..2 * n]
+        .iter()
+        .enumerate()
+        .all(|(i, &v)| v as usize == i));
+    for v in 2 * n..2 * n + 2 {
+        assert_eq!(c.positions[v], p[c.input_vertex[v] as usize]);
+    }
+}
+
+const STRICT: CleanOptions = CleanOptions {
+    weld: false,
+    reject_zero_area: false,
+    strict: true,
+};
+
+fn count(c: &mesh_io::Cleaned, code: &str) -> usize {
+    c.findings.iter().find(|f| f.code == code).map_or(0, |f| f.count)
 }
 
 #[test]
@@ -225,11 +254,7 @@ fn non_manifold_edge_and_vertex_are_named() {
         [0.5, -1.0, 0.0],
         [0.5, 0.0, 1.0],
     ];
-    let e = clean(
-        &raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]),
-        &CleanOptions::default(),
-    )
-    .unwrap_err();
+    let e = clean(&raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]), &STRICT).unwrap_err();
     match &e {
         MeshError::NonManifoldEdge { a: 0, b: 1, polygons } => assert_eq!(polygons.len(), 3),
         other => panic!("{other:?}"),
@@ -242,9 +267,50 @@ fn non_manifold_edge_and_vertex_are_named() {
         [-1.0, 0.0, 0.0],
         [-1.0, -1.0, 0.0],
     ];
-    let e = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &CleanOptions::default()).unwrap_err();
+    let e = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &STRICT).unwrap_err();
     assert!(matches!(e, MeshError::NonManifoldVertex { vertex: 0, .. }), "{e:?}");
     assert!(e.to_string().contains("line 1"), "{e}");
+}
+
+#[test]
+fn non_manifold_edges_and_vertices_are_split() {
+    // Three faces on edge (0, 1): faces 0 and 1 (opposite directions) stay
+    // neighbours, face 2 keeps the edge as its own boundary, with its own
+    // copies of vertices 0 and 1.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.5, 1.0, 0.0],
+        [0.5, -1.0, 0.0],
+        [0.5, 0.0, 1.0],
+    ];
+    let c = clean(
+        &raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]),
+        &CleanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(c.faces, vec![[0, 1, 2], [1, 0, 3], [5, 6, 4]]);
+    assert_eq!(c.input_vertex, vec![0, 1, 2, 3, 4, 0, 1]);
+    assert_eq!(c.mesh.n_components(), 2);
+    assert_eq!(
+        (count(&c, "non-manifold-edges"), count(&c, "non-manifold-vertices")),
+        (1, 2)
+    );
+    let f = c.findings.iter().find(|f| f.code == "non-manifold-edges").unwrap();
+    assert!(f.examples[0].contains("edge (0, 1) is shared by 3 faces") && f.examples[0].contains("line 102"));
+    // A bowtie: two triangles that share only vertex 0 become two components.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [-1.0, -1.0, 0.0],
+    ];
+    let c = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &CleanOptions::default()).unwrap();
+    assert_eq!(c.faces, vec![[0, 1, 2], [5, 3, 4]]);
+    assert_eq!(c.mesh.n_components(), 2);
+    let f = c.findings.iter().find(|f| f.code == "non-manifold-vertices").unwrap();
+    assert_eq!(f.examples, vec!["vertex 0 (line 1) split into 2 vertices".to_string()]);
 }
 
 #[test]

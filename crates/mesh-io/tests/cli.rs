@@ -56,9 +56,9 @@ fn import_writes_a_deterministic_mesh_artifact() {
 fn invalid_input_exits_2_naming_the_element_and_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let cases = [
-        ("dirty/moebius.obj", "not orientable", &[][..]),
-        ("dirty/nonmanifold_fan.obj", "non-manifold", &[]),
-        ("dirty/bowtie.obj", "vertex", &[]),
+        ("dirty/moebius.obj", "not orientable", &["--strict"][..]),
+        ("dirty/nonmanifold_fan.obj", "non-manifold", &["--strict"]),
+        ("dirty/bowtie.obj", "vertex", &["--strict"]),
         ("dirty/nan_vertex.obj", "non-finite", &[]),
         ("dirty/zero_area_face.obj", "zero area", &["--reject-zero-area"]),
     ];
@@ -128,4 +128,63 @@ fn weld_flag_merges_duplicates() {
     assert_eq!(art.payload.positions.len(), 4);
     assert_eq!(art.payload.components.len(), 1);
     assert_eq!(art.provenance.config_json, r#"{"weld":true}"#);
+}
+
+#[test]
+fn dirty_input_is_repaired_by_default_and_the_repair_map_names_the_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    for (rel, line) in [
+        ("dirty/moebius.obj", "non-orientable: 1 cut"),
+        ("dirty/nonmanifold_fan.obj", "non-manifold-edges: 1 split"),
+        ("dirty/bowtie.obj", "non-manifold-vertices: 1 split"),
+    ] {
+        let out = dir.path().join("x.art");
+        let (code, err) = import(&fixture(rel), &out, &[]);
+        assert_eq!(code, 0, "{rel}: {err}");
+        assert!(err.contains(line), "{rel}: {err}");
+        let m = read_artifact::<mesh::Mesh>(&out).unwrap().payload;
+        let json = dir.path().join("repair.json");
+        let st = Command::new(env!("CARGO_BIN_EXE_mesh-io"))
+            .args(["repair-map", "--mesh"])
+            .arg(&out)
+            .arg("--output")
+            .arg(&json)
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        assert_eq!(j["identity"], false, "{rel}");
+        // The OBJ lists the input's vertices, then one line per split copy, which
+        // names the input vertex it was split from.
+        let vs: Vec<u64> = j["vertices"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_u64().unwrap())
+            .collect();
+        let n = m.source.n_input_vertices as usize;
+        let copies: Vec<usize> = (0..m.positions.len()).filter(|&v| m.is_split_copy(v)).collect();
+        assert!(!copies.is_empty(), "{rel}");
+        assert_eq!(vs.len(), n + copies.len(), "{rel}");
+        assert!(vs[..n].iter().enumerate().all(|(i, &v)| v as usize == i), "{rel}");
+        for (k, &c) in copies.iter().enumerate() {
+            assert_eq!(vs[n + k], u64::from(m.input_vertex[c]), "{rel}");
+        }
+        assert_eq!(j["faces"].as_array().unwrap().len(), m.faces.len(), "{rel}");
+    }
+    // A clean mesh: the identity.
+    let out = dir.path().join("t.art");
+    assert_eq!(import(&fixture("torus.obj"), &out, &[]).0, 0);
+    let json = dir.path().join("t.json");
+    let st = Command::new(env!("CARGO_BIN_EXE_mesh-io"))
+        .args(["repair-map", "--mesh"])
+        .arg(&out)
+        .arg("-o")
+        .arg(&json)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(j["identity"], true);
+    assert_eq!(j["vertices"].as_array().unwrap().len(), 288);
 }
