@@ -4,7 +4,13 @@
 //! The steps, in order (each finding is recorded in [`Cleaned::findings`]):
 //! 1. empty input is an error;
 //! 2. every polygon index must lie in `0..#V` (error naming the polygon and its line);
-//! 3. polygons are fan-triangulated from their first vertex (`triangulated-polygons`);
+//! 3. polygons are triangulated (`triangulated-polygons`): a quad along the
+//!    diagonal whose two triangles have the larger smallest angle, a larger
+//!    polygon as a fan from its first corner; but never along a diagonal that
+//!    is already an edge of the input or of an earlier polygon's
+//!    triangulation (two quads that share two consecutive edges, around a
+//!    valence-2 vertex, would otherwise give one triangle twice, with opposite
+//!    orientations): then from the next corner whose fan adds no existing edge;
 //! 4. with `weld`, vertices at exactly equal positions are merged into the one
 //!    with the smallest index (`duplicate-positions`, welded); without it they
 //!    are only reported;
@@ -105,8 +111,17 @@ pub enum MeshError {
         hint: &'static str,
     },
     /// An edge shared by more than two triangles.
-    #[error("edge ({a}, {b}) is non-manifold: it is shared by {} faces ({})", polygons.len(), polygons.join(", "))]
-    NonManifoldEdge { a: u32, b: u32, polygons: Vec<String> },
+    #[error("edge ({a}, {b}) is non-manifold: it is shared by {triangles} triangles (of {}){hint}", polygons.join(", "))]
+    NonManifoldEdge {
+        a: u32,
+        b: u32,
+        /// How many triangles share it.
+        triangles: usize,
+        /// The input faces they come from.
+        polygons: Vec<String>,
+        /// Says when the edge is a diagonal that polygon triangulation added.
+        hint: String,
+    },
     /// A non-orientable component.
     #[error("the surface is not orientable (e.g. a Moebius strip): faces {p0} ({l0}) and {p1} ({l1}) cannot agree on edge ({a}, {b})")]
     NonOrientable {
@@ -193,6 +208,9 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
     let mut tris: Vec<[u32; 3]> = Vec::with_capacity(raw.polygons.len());
     let mut tri_poly: Vec<u32> = Vec::with_capacity(raw.polygons.len());
     let mut n_poly_split = 0usize;
+    // The input's polygon edges and the diagonals added so far, built at the
+    // first polygon with more than 3 sides.
+    let mut polygon_edges: Option<std::collections::HashSet<(i64, i64)>> = None;
     let mut split_examples = Vec::new();
     for (pi, poly) in raw.polygons.iter().enumerate() {
         for &i in poly {
@@ -216,8 +234,21 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
             }
         }
         let p = to_u32(pi)?;
-        for k in 1..poly.len().saturating_sub(1) {
-            tris.push([poly[0] as u32, poly[k] as u32, poly[k + 1] as u32]);
+        let n = poly.len();
+        let apex = if n > 3 {
+            let edges = polygon_edges.get_or_insert_with(|| undirected_polygon_edges(raw));
+            let apex = triangulation_apex(poly, &raw.positions, edges);
+            for k in 2..n - 1 {
+                let (a, b) = (poly[apex], poly[(apex + k) % n]);
+                edges.insert((a.min(b), a.max(b)));
+            }
+            apex
+        } else {
+            0
+        };
+        for k in 1..n.saturating_sub(1) {
+            let (i, j) = ((apex + k) % n, (apex + k + 1) % n);
+            tris.push([poly[apex] as u32, poly[i] as u32, poly[j] as u32]);
             tri_poly.push(p);
         }
     }
@@ -566,4 +597,55 @@ fn report_repairs(report: &mut Report, fixed: &Repairs, names: &Names<'_>) {
                 .map(|&f| format!("{} detached from its neighbours", names.face(f))),
         ),
     );
+}
+
+/// Every polygon edge of the input, undirected.
+fn undirected_polygon_edges(raw: &RawMesh) -> std::collections::HashSet<(i64, i64)> {
+    let mut set = std::collections::HashSet::new();
+    for poly in &raw.polygons {
+        for k in 0..poly.len() {
+            let (a, b) = (poly[k], poly[(k + 1) % poly.len()]);
+            set.insert((a.min(b), a.max(b)));
+        }
+    }
+    set
+}
+
+/// The corner a polygon with more than 3 sides is fanned from (see the
+/// module docs, step 3).
+fn triangulation_apex(poly: &[i64], positions: &[[f64; 3]], edges: &std::collections::HashSet<(i64, i64)>) -> usize {
+    let n = poly.len();
+    let is_edge = |a: i64, b: i64| edges.contains(&(a.min(b), a.max(b)));
+    let fan_is_new = |apex: usize| (2..n - 1).all(|k| !is_edge(poly[apex], poly[(apex + k) % n]));
+    let mut order: Vec<usize> = (0..n).collect();
+    if n == 4 {
+        let p = |k: usize| positions[poly[k] as usize];
+        let quality = |apex: usize| {
+            let (a, b, c, d) = (p(apex), p((apex + 1) % 4), p((apex + 2) % 4), p((apex + 3) % 4));
+            min_angle(&a, &b, &c).min(min_angle(&a, &c, &d))
+        };
+        // Strictly better only: on a tie (or NaN) the first corner's diagonal.
+        if quality(1) > quality(0) {
+            order = vec![1, 0, 2, 3];
+        }
+    }
+    order.into_iter().find(|&a| fan_is_new(a)).unwrap_or(0)
+}
+
+/// The smallest corner angle of a 3D triangle (radians; NaN when degenerate).
+fn min_angle(a: &[f64; 3], b: &[f64; 3], c: &[f64; 3]) -> f64 {
+    let angle = |p: &[f64; 3], q: &[f64; 3], r: &[f64; 3]| {
+        let u = [q[0] - p[0], q[1] - p[1], q[2] - p[2]];
+        let v = [r[0] - p[0], r[1] - p[1], r[2] - p[2]];
+        let dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+        let cross = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        (cross[0] * cross[0] + cross[1] * cross[1] + cross[2] * cross[2])
+            .sqrt()
+            .atan2(dot)
+    };
+    angle(a, b, c).min(angle(b, c, a)).min(angle(c, a, b))
 }

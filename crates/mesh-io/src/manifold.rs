@@ -163,9 +163,29 @@ pub(crate) fn make_manifold(
 }
 
 fn non_manifold_edge(group: &[(u32, u32, u32)], fs: &[usize], names: &Names<'_>) -> MeshError {
+    let (a, b) = (
+        i64::from(names.input_vertex[group[0].0 as usize]),
+        i64::from(names.input_vertex[group[0].1 as usize]),
+    );
+    // A triangle's edge that is no edge of its input polygon is a diagonal.
+    let diagonal_of = fs.iter().map(|&f| names.input_face[f] as usize).find(|&p| {
+        let poly = &names.raw.polygons[p];
+        poly.len() > 3
+            && !(0..poly.len()).any(|k| {
+                let (x, y) = (poly[k], poly[(k + 1) % poly.len()]);
+                (x, y) == (a, b) || (x, y) == (b, a)
+            })
+    });
     MeshError::NonManifoldEdge {
-        a: names.input_vertex[group[0].0 as usize],
-        b: names.input_vertex[group[0].1 as usize],
+        a: a as u32,
+        b: b as u32,
+        triangles: group.len(),
+        hint: diagonal_of.map_or(String::new(), |p| {
+            format!(
+                "; it is a diagonal that triangulating face {p} ({}) added (both of its diagonals were edges already)",
+                names.raw.polygon_location(p)
+            )
+        }),
         polygons: {
             let mut ps: Vec<String> = fs.iter().map(|&f| names.face(f)).collect();
             ps.dedup();

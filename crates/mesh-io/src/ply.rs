@@ -7,8 +7,13 @@
 //! properties. The reader takes `x`, `y`, `z` of the `vertex` element (of any
 //! numeric type) and the list property `vertex_indices` (or `vertex_index`)
 //! of the `face` element; every other element and property is skipped.
-//! A file with a `tristrips` element but no `face` element is reported as
-//! unsupported.
+//! A file with a `tristrips` element (list `vertex_indices`) instead of a
+//! `face` element is read as triangle strips: each list is a sequence of
+//! strips separated by the index `-1`, a strip `s0 s1 s2 s3 ...` gives the
+//! triangles `(s0 s1 s2), (s2 s1 s3), (s2 s3 s4), ...` (every other one
+//! reversed, so that all share the first one's orientation), and triangles
+//! that repeat a vertex, which strips use to turn corners, are skipped. Every
+//! triangle is a face of its own, located at its list's line.
 //!
 //! Robustness: every read is bounds-checked, and no buffer is sized from a
 //! count in the file before that count has been checked against the bytes
@@ -84,7 +89,7 @@ pub fn read_ply(bytes: &[u8]) -> Result<RawMesh, ReadError> {
                         let n = list_len(n).ok_or_else(|| src.error(el, k, format!("invalid list length {n}")))?;
                         let wanted = role == Role::Face && roles.face_list == pi;
                         if wanted {
-                            if n < 3 {
+                            if n < 3 && !roles.strips {
                                 return Err(src.error(el, k, format!("face has {n} vertices, at least 3 are needed")));
                             }
                             if !src.can_hold(n, item.size()) {
@@ -107,6 +112,12 @@ pub fn read_ply(bytes: &[u8]) -> Result<RawMesh, ReadError> {
                 Role::Vertex => {
                     mesh.positions.push(pos);
                     mesh.vertex_lines.push(line);
+                }
+                Role::Face if roles.strips => {
+                    for t in strip_triangles(&poly) {
+                        mesh.polygons.push(t.to_vec());
+                        mesh.polygon_lines.push(line);
+                    }
                 }
                 Role::Face => {
                     mesh.polygons.push(poly);
@@ -316,6 +327,8 @@ struct Roles {
     xyz: [usize; 3],
     face: Option<usize>,
     face_list: usize,
+    /// The face element is `tristrips`.
+    strips: bool,
 }
 
 impl Roles {
@@ -339,15 +352,15 @@ impl Roles {
         let Some(vi) = vertex else {
             return Err(ReadError::Malformed("PLY file has no `vertex` element".into()));
         };
-        let Some(fi) = face else {
-            if elements.iter().any(|e| e.name == "tristrips") {
+        let strips = unique("tristrips")?;
+        let (fi, strips) = match (face, strips) {
+            (Some(fi), _) => (fi, false),
+            (None, Some(si)) => (si, true),
+            (None, None) => {
                 return Err(ReadError::Unsupported(
-                    "PLY triangle strips (`tristrips` element without `face`)".into(),
-                ));
+                    "PLY file has no `face` element (a point cloud?)".into(),
+                ))
             }
-            return Err(ReadError::Unsupported(
-                "PLY file has no `face` element (a point cloud?)".into(),
-            ));
         };
         let mut xyz = [0usize; 3];
         for (c, name) in ["x", "y", "z"].iter().enumerate() {
@@ -369,23 +382,43 @@ impl Roles {
             .enumerate()
             .find(|(_, p)| p.name == "vertex_indices" || p.name == "vertex_index")
         else {
-            return Err(ReadError::Malformed(
-                "PLY face element has no `vertex_indices` (or `vertex_index`) property".into(),
-            ));
+            return Err(ReadError::Malformed(format!(
+                "PLY {} element has no `vertex_indices` (or `vertex_index`) property",
+                elements[fi].name
+            )));
         };
         if let PropKind::Scalar(_) = p.kind {
             return Err(ReadError::Malformed(format!(
-                "PLY face property `{}` is not a list",
-                p.name
+                "PLY {} property `{}` is not a list",
+                elements[fi].name, p.name
             )));
         }
         Ok(Roles {
             vertex,
             xyz,
-            face,
+            face: Some(fi),
             face_list,
+            strips,
         })
     }
+}
+
+/// The triangles of a `tristrips` list (see the module docs).
+fn strip_triangles(list: &[i64]) -> Vec<[i64; 3]> {
+    let mut out = Vec::new();
+    for strip in list.split(|&i| i == -1) {
+        for (k, w) in strip.windows(3).enumerate() {
+            let t = if k % 2 == 0 {
+                [w[0], w[1], w[2]]
+            } else {
+                [w[1], w[0], w[2]]
+            };
+            if t[0] != t[1] && t[1] != t[2] && t[2] != t[0] {
+                out.push(t);
+            }
+        }
+    }
+    out
 }
 
 /// A list length read as f64: a non-negative integer.
@@ -629,8 +662,19 @@ mod tests {
         );
         let e = read_ply(s.as_bytes()).unwrap_err().to_string();
         assert!(e.contains("face 0: file ends early"), "{e}");
-        let s = format!("{HEAD}element tristrips 1\nproperty list int int vertex_indices\nend_header\n");
-        assert!(matches!(read_ply(s.as_bytes()), Err(ReadError::Unsupported(_))));
+        // Triangle strips: 0 1 2 3 is (0 1 2), (2 1 3); -1 restarts; the
+        // repeated 3 3 turns a corner without a triangle.
+        let s = "ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\n\
+                 element tristrips 1\nproperty list int int vertex_indices\nend_header\n\
+                 0 0 0\n1 0 0\n0 1 0\n1 1 0\n2 0 0\n2 1 0\n9 0 1 2 3 -1 3 4 5 5\n";
+        let m = read_ply(s.as_bytes()).unwrap();
+        assert_eq!(m.polygons, vec![vec![0, 1, 2], vec![2, 1, 3], vec![3, 4, 5]]);
+        assert_eq!(m.polygon_lines, vec![16, 16, 16]);
+        // The parity counts from the strip's start, skipped triangles included.
+        assert_eq!(
+            strip_triangles(&[0, 1, 2, 3, 4, 4, 5, 6]),
+            vec![[0, 1, 2], [2, 1, 3], [2, 3, 4], [5, 4, 6]]
+        );
     }
 
     #[test]

@@ -256,7 +256,13 @@ fn non_manifold_edge_and_vertex_are_named() {
     ];
     let e = clean(&raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]), &STRICT).unwrap_err();
     match &e {
-        MeshError::NonManifoldEdge { a: 0, b: 1, polygons } => assert_eq!(polygons.len(), 3),
+        MeshError::NonManifoldEdge {
+            a: 0,
+            b: 1,
+            triangles: 3,
+            polygons,
+            hint,
+        } => assert_eq!((polygons.len(), hint.as_str()), (3, "")),
         other => panic!("{other:?}"),
     }
     assert!(e.to_string().contains("line 102"), "{e}");
@@ -325,5 +331,67 @@ fn components_are_kept_and_marked() {
     assert_eq!(
         c.mesh.face_components().iter().map(|k| k.0).collect::<Vec<_>>(),
         vec![0, 0, 0, 0, 1, 1, 1, 1]
+    );
+}
+
+#[test]
+fn quads_around_a_valence_2_vertex_stay_manifold() {
+    // Two quads that share the consecutive edges q-v and v-p (v has valence 2),
+    // each listed from a corner that makes the first-corner fans of both use
+    // the diagonal p-q: that gave the triangle (p, q, v) twice, with opposite
+    // orientations. Now the second quad takes its other diagonal.
+    let p = [
+        [0.0, 0.0, 0.0],    // v
+        [1.0, 0.0, 0.0],    // p
+        [0.0, 1.0, 0.0],    // q
+        [1.0, 1.0, 0.2],    // x
+        [-0.2, -0.2, -1.0], // y
+    ];
+    let (v, pp, q, x, y) = (0, 1, 2, 3, 4);
+    let c = clean(&raw(&p, &[&[pp, x, q, v], &[q, y, pp, v]]), &STRICT).unwrap();
+    assert_eq!(c.faces.len(), 4);
+    assert!(
+        c.findings.iter().all(|f| f.code == "triangulated-polygons"),
+        "{:?}",
+        c.findings
+    );
+    let t = c.mesh.component_topology();
+    assert_eq!((t.len(), t[0].n_edges, t[0].n_boundary_loops), (1, 8, 1));
+    let pqv = c
+        .faces
+        .iter()
+        .filter(|f| [pp, q, v].iter().all(|&w| f.contains(&(w as u32))))
+        .count();
+    assert!(pqv <= 1, "{:?}", c.faces);
+    // A square split by the diagonal whose triangles have the larger smallest
+    // angle: in the kite (0,0), (4,0), (5,5), (0,4) that is 1-3 (smallest
+    // angles 45 deg against 33.7 deg for 0-2), whichever corner is listed first.
+    let k = [[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [5.0, 5.0, 0.0], [0.0, 4.0, 0.0]];
+    for poly in [[0, 1, 2, 3], [1, 2, 3, 0]] {
+        let c = clean(&raw(&k, &[&poly]), &STRICT).unwrap();
+        let diag: Vec<bool> = c.faces.iter().map(|f| f.contains(&1) && f.contains(&3)).collect();
+        assert_eq!(diag, vec![true, true], "{poly:?}: {:?}", c.faces);
+    }
+}
+
+#[test]
+fn a_non_manifold_triangulation_diagonal_is_named_as_such() {
+    // Both diagonals of the quad are edges of other faces already, so one of
+    // them (0-2) ends up on three triangles: the message says that it is a
+    // diagonal the triangulation added.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.5, 0.5, 1.0],
+        [0.5, 0.5, -1.0],
+    ];
+    let e = clean(&raw(&p, &[&[0, 1, 2, 3], &[0, 2, 4], &[2, 0, 5], &[1, 3, 4]]), &STRICT).unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("shared by 4 triangles"), "{msg}");
+    assert!(
+        msg.contains("a diagonal that triangulating face 0 (line 100) added"),
+        "{msg}"
     );
 }

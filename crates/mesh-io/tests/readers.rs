@@ -492,9 +492,32 @@ property float64 z\r\nend_header\r\n"
     assert_eq!(m.positions, vec![[-1.0, 0.0, 0.5], [1.0, 0.0, 0.0], [0.0, 7.0, 0.0]]);
     assert_eq!(m.polygons, vec![vec![2, 1, 0]]);
 
+    // Binary big-endian triangle strips (as the Cyberware scans ship): one list
+    // 0 1 2 3 -1 1 3 4 is the triangles (0 1 2), (2 1 3) and (1 3 4).
+    let mut b = b"ply\nformat binary_big_endian 1.0\nelement vertex 5\nproperty float x\nproperty float y\n\
+property float z\nelement tristrips 1\nproperty list int int vertex_indices\nend_header\n"
+        .to_vec();
+    for p in [
+        [0f32, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [2.0, 1.0, 0.0],
+    ] {
+        for x in p {
+            b.extend_from_slice(&x.to_be_bytes());
+        }
+    }
+    b.extend_from_slice(&8i32.to_be_bytes());
+    for i in [0i32, 1, 2, 3, -1, 1, 3, 4] {
+        b.extend_from_slice(&i.to_be_bytes());
+    }
+    let m = read_ply(&b).unwrap();
+    assert_eq!(m.polygons, vec![vec![0, 1, 2], vec![2, 1, 3], vec![1, 3, 4]]);
+    // Strips without data where the header promises one are an error, not a panic.
     let strips = "ply\nformat ascii 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\n\
                   element tristrips 1\nproperty list int int vertex_indices\nend_header\n";
-    assert!(matches!(read_ply(strips.as_bytes()), Err(ReadError::Unsupported(_))));
+    assert!(matches!(read_ply(strips.as_bytes()), Err(ReadError::Syntax { .. })));
     let bad_version = "ply\nformat ascii 2.0\nend_header\n";
     assert!(matches!(
         read_ply(bad_version.as_bytes()),
