@@ -8,7 +8,8 @@
 #   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
 #                                                              # (a non-default density: out/<name>/grid-quads-4000/)
 #   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.glb, quads.map.json
-#   make test                     # the whole test suite (what CI runs): cargo tests + e2e
+#   make test                     # the whole test suite (what CI runs): cargo tests + e2e + stress subset
+#   make stress                   # generated stress families through make run, verified -> out/stress/stress.md
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
 #   make digests / digests-check  # artifact SHA-256s before / after a refactor
 #   make lint                     # rustfmt check and clippy -D warnings
@@ -172,6 +173,7 @@ test:
 	$(MAKE) --no-print-directory e2e
 	$(MAKE) --no-print-directory tools-test
 	$(MAKE) --no-print-directory grid-eval
+	$(MAKE) --no-print-directory stress STRESS_ARGS=--ci
 
 # End-to-end snapshot of `make run` on three small fixtures, compared with
 # tests/snapshots/pipeline/*.txt; `make e2e-update` rewrites them.
@@ -247,6 +249,15 @@ CORPUS_ARGS ?=
 .PHONY: corpus
 corpus: build
 	python3 tools/corpus/corpus.py $(CORPUS_ARGS)
+
+# Generated stress families (incflat-testkit's gen-stress: punched holes, genus
+# 20-80, 1:1000 ribbon and cylinder, slivers, offsets and scales, 1000
+# components, one triangle, small defects) through make run, each map verified
+# by evalparam; writes $(OUT)/stress/stress.md. STRESS_ARGS=--ci: CI's subset.
+.PHONY: stress
+STRESS_ARGS ?=
+stress: build
+	python3 tools/stress/stress.py --bin $(BIN) --out $(OUT)/stress $(STRESS_ARGS)
 
 # Mutation fuzzing of every reader of untrusted bytes (tests/tests/fuzz.rs; stable
 # Rust, no cargo-fuzz): `make test` runs a quick pass, `make fuzz` a longer one.

@@ -42,6 +42,21 @@ fn check(name: &str, p: &arap_global::Parametrization) {
     );
 }
 
+/// Needles: a vertex 1e-7 (relative) from another, on a sphere (issue 19).
+/// The flattening's solves cannot meet the absolute residual bound that
+/// well-shaped rows meet (it failed with "constraint residual 2.5e-9 above the
+/// tolerance 6.3e-10"); measured against what floating point resolves in each
+/// row, they are accurate, and the map is exact.
+#[test]
+fn needle_triangles_parametrize() {
+    let mesh = incflat_testkit::with_needles(&incflat_testkit::icosphere(2), 5, 1e-7);
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("needles.obj");
+    std::fs::write(&path, incflat_testkit::to_obj(&mesh, "needles")).unwrap();
+    let (p, _, _) = pipeline(&path, &arap_global::ArapConfig::default());
+    check("needles", &p);
+    assert!(p.metrics.n_cones >= 8, "{:?}", p.metrics);
+}
+
 #[test]
 fn zero_area_face_fixture_parametrizes() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/meshes/dirty/zero_area_face.obj");

@@ -32,6 +32,10 @@ pub(crate) struct ComponentOutcome {
     pub(crate) final_eps: f64,
     pub(crate) energy: f64,
     pub(crate) max_flat_residual: f64,
+    /// The largest residual of `max_flat_residual`'s vertices relative to its
+    /// row's scale ([`LocalProblem::curvature_scales`]), its vertex and its
+    /// absolute residual.
+    pub(crate) max_flat_residual_rel: (f64, usize, f64),
     pub(crate) stop_reason: &'static str,
 }
 
@@ -395,16 +399,19 @@ pub(crate) fn flatten_component(
     }
     s.finish(component)?;
     // Constraint residual: flattened vertices at 0, frozen ones at +-saturation_value.
-    let max_flat_residual = (0..n)
-        .filter(|&i| s.omega[i] || s.frozen[i])
-        .map(|i| {
-            if s.frozen[i] {
-                (s.kappa[i].abs() - cfg.saturation_value).abs()
-            } else {
-                s.kappa[i].abs()
-            }
-        })
-        .fold(0.0, f64::max);
+    let flat_residual = |i: usize| {
+        if s.frozen[i] {
+            (s.kappa[i].abs() - cfg.saturation_value).abs()
+        } else {
+            s.kappa[i].abs()
+        }
+    };
+    let constrained = || (0..n).filter(|&i| s.omega[i] || s.frozen[i]);
+    let max_flat_residual = constrained().map(flat_residual).fold(0.0, f64::max);
+    let scales = s.p.curvature_scales(&s.phi);
+    let max_flat_residual_rel = constrained()
+        .map(|i| (flat_residual(i) / scales[i], i, flat_residual(i)))
+        .fold((0.0, 0, 0.0), |a, b| if b.0 > a.0 || b.0.is_nan() { b } else { a });
     let candidates: Vec<usize> = (0..n)
         .filter(|&i| s.unflattened(i) && s.kappa[i].abs() >= FLAT)
         .collect();
@@ -417,6 +424,7 @@ pub(crate) fn flatten_component(
         n_solves: s.n_solves,
         final_eps: eps,
         max_flat_residual,
+        max_flat_residual_rel,
         stop_reason: stop,
     })
 }

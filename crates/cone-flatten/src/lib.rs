@@ -163,6 +163,26 @@ pub struct ComponentSummary {
     pub stop_reason: &'static str,
 }
 
+/// One component's flattening, with its flattened vertices checked.
+fn flatten_checked(
+    p: &incflat_solver::LocalProblem,
+    cfg: &FlattenConfig,
+    component: u32,
+    history: &mut Vec<StepRecord>,
+    progress: &mut dyn FnMut(&StepRecord),
+) -> Result<flatten::ComponentOutcome, FlattenError> {
+    let out = flatten::flatten_component(p, cfg, component, history, progress)?;
+    let (rel, worst, residual) = out.max_flat_residual_rel;
+    if rel.is_nan() || rel > FLAT_TOLERANCE * p.diagonal_spread() {
+        return Err(FlattenError::Residual {
+            component,
+            vertex: p.global[worst],
+            residual,
+        });
+    }
+    Ok(out)
+}
+
 /// The result of flattening.
 #[derive(Clone, Debug)]
 pub struct Flattening {
@@ -178,7 +198,10 @@ pub struct Flattening {
     pub history: Vec<StepRecord>,
 }
 
-/// Accuracy demanded of flattened vertices: `|K + L phi| <= FLAT_TOLERANCE`.
+/// Accuracy demanded of flattened vertices: `|K + L phi| <= FLAT_TOLERANCE`
+/// times the row's scale `max(1, |K| + sum_j |L_ij phi_j|)` (what floating
+/// point resolves in a row; large at a near-degenerate triangle) times the
+/// Laplacian's [`incflat_solver::diagonal_spread`] (its conditioning).
 pub const FLAT_TOLERANCE: f64 = 1e-9;
 
 /// Flattens every component of `mesh` (positions `positions`).
@@ -219,21 +242,10 @@ pub fn flatten_with_progress(
     let mut components = Vec::new();
     let mut history = Vec::new();
     for (c, p) in problems.iter().enumerate() {
-        let out = flatten::flatten_component(p, cfg, c as u32, &mut history, progress)?;
+        let out = flatten_checked(p, cfg, c as u32, &mut history, progress)?;
         for (i, &v) in p.global.iter().enumerate() {
             phi[v] = out.phi[i];
             curvature[v] = out.kappa[i];
-        }
-        if out.max_flat_residual > FLAT_TOLERANCE {
-            let worst = (0..p.n())
-                .filter(|&i| p.interior[i] && !out.candidates.contains(&i))
-                .max_by(|&a, &b| out.kappa[a].abs().total_cmp(&out.kappa[b].abs()))
-                .map_or(VertexId(0), |i| p.global[i]);
-            return Err(FlattenError::Residual {
-                component: c as u32,
-                vertex: worst,
-                residual: out.max_flat_residual,
-            });
         }
         let max_abs = out.candidates.iter().map(|&i| out.kappa[i].abs()).fold(0.0, f64::max);
         components.push(ComponentSummary {

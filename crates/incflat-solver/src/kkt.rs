@@ -80,6 +80,8 @@ pub(super) struct Problem {
     lam_index: Vec<usize>,
     /// Vertex of multiplier `k`.
     pub(super) lam_vertex: Vec<usize>,
+    /// [`crate::diagonal_spread`] of the Laplacian.
+    pub(super) spread: f64,
 }
 
 impl Problem {
@@ -128,6 +130,7 @@ impl Problem {
                 }
             }
         }
+        let spread = crate::diagonal_spread(laplacian);
         let sqrt_a: Vec<f64> = areas.iter().map(|a| a.sqrt()).collect();
         let mut lam_index = vec![usize::MAX; n];
         let mut lam_vertex = Vec::new();
@@ -154,6 +157,7 @@ impl Problem {
             scale,
             lam_index,
             lam_vertex,
+            spread,
         })
     }
 

@@ -111,8 +111,13 @@
 //! runs iterative refinement against the exact current system (using the
 //! factorization as an approximate inverse) until the residuals fall below
 //! [`SolverOptions::target`], for at most [`SolverOptions::max_refinement`]
-//! steps. If the constraint residual is still above
-//! `tolerance * max(1, max |d|)` the solve fails with
+//! steps, or until they stop improving. The result is accepted when every
+//! constraint row is within `tolerance * spread` of what floating point can
+//! resolve in it, `max(1, max |d|, sum_j |L_ij phi_j|)`, where `spread`
+//! ([`diagonal_spread`]) measures how much near-degenerate triangles worsen
+//! the conditioning: their huge cotangent weights put an absolute bound that
+//! well-shaped meshes meet easily out of reach of any factorization (valid
+//! input failed that way). Otherwise the solve fails with
 //! [`SolveError::AccuracyNotReached`]; a NaN is never returned.
 //!
 //! The [`SolverKind::Naive`] path builds the reduced KKT system of exactly the
@@ -179,8 +184,10 @@ pub struct SolverOptions {
     /// refactors at the cap. The estimates are flop counts, so the decisions
     /// (and the results) are deterministic.
     pub refactor_ratio: f64,
-    /// Required accuracy: `max_{i in C} |(L phi)_i - d_i| <= tolerance * max(1, max |d_C|)`,
-    /// otherwise the solve fails.
+    /// Required accuracy: `|(L phi)_i - d_i| <= tolerance * spread * max(1, max |d_C|, sum_j |L_ij phi_j|)`
+    /// for every `i in C` (relative to what floating point resolves in the
+    /// row, and to the conditioning through [`diagonal_spread`]), otherwise
+    /// the solve fails.
     pub tolerance: f64,
     /// Iterative refinement continues until the relative constraint and
     /// stationarity residuals are below this value (or stagnate).
@@ -515,9 +522,26 @@ impl Refiner<'_> {
     }
 }
 
+/// Residuals of the exact scaled KKT system at one `x = [u; mu]`.
+struct Residuals {
+    /// The residual vector.
+    r: Vec<f64>,
+    /// Absolute constraint residual `max_{i in C} |(L phi)_i - d_i|`.
+    abs: f64,
+    /// Constraint residual relative to what a row can resolve:
+    /// `max_i |(L phi)_i - d_i| / max(scale, sum_j |L_ij phi_j|)`. Floating
+    /// point evaluates row `i` to about `eps * sum_j |L_ij phi_j|`, so a row
+    /// with huge cotangent weights (a near-degenerate triangle) cannot meet an
+    /// absolute bound that well-shaped rows meet easily.
+    rel: f64,
+    /// `max(scale, sum_j |L_ij phi_j|)` of the row that sets `rel`.
+    row_scale: f64,
+    /// Relative stationarity residual.
+    stat: f64,
+}
+
 /// Residuals of the exact scaled KKT system for the current `C` at `x = [u; mu]`.
-/// Returns (residual vector, absolute constraint residual, relative stationarity).
-fn residuals(p: &Problem, c: &[bool], d: &[f64], x: &[f64]) -> (Vec<f64>, f64, f64) {
+fn residuals(p: &Problem, c: &[bool], d: &[f64], x: &[f64], scale: f64) -> Residuals {
     let n = p.n;
     let mut r = vec![0.0; x.len()];
     let phi: Vec<f64> = (0..n).map(|j| x[j] / p.sqrt_a[j]).collect();
@@ -536,17 +560,61 @@ fn residuals(p: &Problem, c: &[bool], d: &[f64], x: &[f64]) -> (Vec<f64>, f64, f
         bmax = bmax.max(acc.abs());
         r[j] = -(x[j] + acc);
     }
-    let mut cres: f64 = 0.0;
+    let (mut cres, mut rel, mut row_scale) = (0.0f64, 0.0f64, scale);
     for (k, &i) in p.lam_vertex.iter().enumerate() {
         if c[i] {
             let e = p.lap.row_dot(i, &phi) - d[i];
+            let mag: f64 = p
+                .lap
+                .rows(i)
+                .iter()
+                .zip(p.lap.vals(i))
+                .map(|(&j, &v)| (v * phi[j]).abs())
+                .sum();
+            let s = scale.max(mag);
             cres = cres.max(e.abs());
+            // NaN-safe: a NaN residual makes `rel` NaN.
+            let q = e.abs() / s;
+            if q > rel || q.is_nan() {
+                rel = e.abs() / s;
+                row_scale = s;
+            }
             r[n + k] = -p.scale[i] * e;
         }
     }
     let rmax = r[..n].iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let denom = umax.max(bmax).max(f64::MIN_POSITIVE);
-    (r, cres, rmax / denom)
+    Residuals {
+        r,
+        abs: cres,
+        rel,
+        row_scale,
+        stat: rmax / denom,
+    }
+}
+
+/// How far a Laplacian's diagonal spreads: `max(1, max_i |L_ii| / median_i |L_ii|)`
+/// over the non-zero diagonal entries. A needle (two vertices almost on top of
+/// each other) puts a cotangent weight `~ 1 / epsilon` on one edge, and the
+/// system's condition number, and with it the accuracy any factorization can
+/// reach, grows by about this factor; well-shaped meshes give 1 to 3.
+pub fn diagonal_spread(lap: faer::sparse::SparseColMatRef<'_, usize, f64>) -> f64 {
+    let mut diag: Vec<f64> = (0..lap.ncols())
+        .filter_map(|j| {
+            lap.row_idx_of_col_raw(j)
+                .iter()
+                .zip(lap.val_of_col(j))
+                .find(|(&i, _)| i == j)
+                .map(|(_, v)| v.abs())
+        })
+        .filter(|v| *v > 0.0 && v.is_finite())
+        .collect();
+    if diag.is_empty() {
+        return 1.0;
+    }
+    diag.sort_by(f64::total_cmp);
+    let median = diag[diag.len() / 2];
+    (diag[diag.len() - 1] / median).max(1.0)
 }
 
 type Output = (Vec<f64>, Vec<f64>, f64);
@@ -562,44 +630,45 @@ fn refine_loop(
     stats: &mut SolveStats,
 ) -> Result<Output, SolveError> {
     let n = p.n;
-    let (mut r, mut cres, mut stat) = residuals(p, c, d, &x);
+    let mut res = residuals(p, c, d, &x, scale);
     let mut steps = 0usize;
     if let Refiner::Naive(_) = refiner {
         // Start from zero: the first "refinement" is the solve itself.
-        let dx = refiner.apply(p, &r)?;
+        let dx = refiner.apply(p, &res.r)?;
         x.iter_mut().zip(&dx).for_each(|(a, b)| *a += b);
-        (r, cres, stat) = residuals(p, c, d, &x);
+        res = residuals(p, c, d, &x, scale);
     }
+    // Refinement aims at the absolute target (stopping when it stagnates);
+    // only the acceptance below measures rows by their own scale.
     loop {
-        let ok = cres.is_finite() && stat.is_finite();
-        if ok && cres <= opts.target * scale && stat <= opts.stationarity_target {
+        let ok = res.abs.is_finite() && res.stat.is_finite();
+        if ok && res.abs <= opts.target * scale && res.stat <= opts.stationarity_target {
             break;
         }
         if steps >= opts.max_refinement {
             break;
         }
-        let dx = refiner.apply(p, &r)?;
+        let dx = refiner.apply(p, &res.r)?;
         let cand: Vec<f64> = x.iter().zip(&dx).map(|(a, b)| a + b).collect();
-        let (r2, cres2, stat2) = residuals(p, c, d, &cand);
+        let next = residuals(p, c, d, &cand, scale);
         steps += 1;
-        let improved = cres2.is_finite()
-            && stat2.is_finite()
-            && (!ok || (cres2 / scale).max(stat2) < 0.9 * (cres / scale).max(stat));
+        let improved = next.abs.is_finite()
+            && next.stat.is_finite()
+            && (!ok || (next.abs / scale).max(next.stat) < 0.9 * (res.abs / scale).max(res.stat));
         if !improved {
             break;
         }
         x = cand;
-        r = r2;
-        cres = cres2;
-        stat = stat2;
+        res = next;
     }
     stats.refinement_steps = steps;
-    stats.stationarity = stat;
-    let tol = opts.tolerance * scale;
-    if !(cres.is_finite() && cres <= tol && stat.is_finite() && stat <= opts.tolerance.sqrt()) {
+    stats.stationarity = res.stat;
+    let cres = res.abs;
+    let tolerance = opts.tolerance * p.spread;
+    if !(res.rel.is_finite() && res.rel <= tolerance && res.stat.is_finite() && res.stat <= opts.tolerance.sqrt()) {
         return Err(SolveError::AccuracyNotReached {
             residual: cres,
-            tolerance: tol,
+            tolerance: tolerance * res.row_scale,
             steps,
         });
     }

@@ -52,6 +52,25 @@ impl LocalProblem {
         )
     }
 
+    /// What floating point can resolve of `K_i + (L phi)_i` in each row:
+    /// `max(1, |K_i| + sum_j |L_ij phi_j|)`. A near-degenerate triangle's huge
+    /// cotangent weights make this large; residuals are measured against it.
+    pub fn curvature_scales(&self, phi: &[f64]) -> Vec<f64> {
+        let l = self.laplacian.as_ref();
+        let mut y: Vec<f64> = self.curvature.iter().map(|k| k.abs()).collect();
+        for (j, &xj) in phi.iter().enumerate() {
+            for (&i, &v) in l.row_idx_of_col_raw(j).iter().zip(l.val_of_col(j)) {
+                y[i] += (v * xj).abs();
+            }
+        }
+        y.into_iter().map(|v| v.max(1.0)).collect()
+    }
+
+    /// [`crate::diagonal_spread`] of the Laplacian.
+    pub fn diagonal_spread(&self) -> f64 {
+        crate::diagonal_spread(self.laplacian.as_ref())
+    }
+
     /// The linearized curvature `K + L phi` of the scaled metric.
     pub fn curvature_of(&self, phi: &[f64]) -> Vec<f64> {
         let l = self.apply_laplacian(phi);

@@ -118,7 +118,7 @@ impl StageError {
     /// chain, and for internal and numerical failures what they mean and what
     /// to report.
     pub fn message(&self, producer: &str) -> String {
-        let mut s = format!("{:#}", self.error);
+        let mut s = chain_message(&self.error);
         match self.failure {
             Failure::Internal => {
                 s += &format!(
@@ -136,6 +136,27 @@ impl StageError {
         }
         s
     }
+}
+
+/// The cause chain joined by `: `, like anyhow's `{:#}`, but without a cause
+/// whose text its parent's message already ends with (an error that shows
+/// its source in its own message and also returns it from `source()` would
+/// otherwise print it twice).
+fn chain_message(e: &anyhow::Error) -> String {
+    let mut out = String::new();
+    let mut last = String::new();
+    for cause in e.chain() {
+        let text = cause.to_string();
+        if !last.is_empty() && last.ends_with(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+        last = text;
+    }
+    out
 }
 
 /// An internal failure that an input artifact caused is ours when one of our
@@ -276,6 +297,29 @@ mod tests {
         assert!(m.contains("your input is valid") && m.contains("please report"), "{m}");
         let m = StageError::from(Boom(Failure::InvalidInput)).message("mesh-io");
         assert_eq!(m, "boom");
+    }
+
+    /// An error that shows its source in its own message and also returns it
+    /// from `source()` prints it once; an unrelated cause still prints.
+    #[test]
+    fn a_cause_already_in_its_parents_message_prints_once() {
+        #[derive(Debug, thiserror::Error)]
+        #[error("component 0: {source}")]
+        struct Wrap {
+            source: std::io::Error,
+        }
+        let e = StageError::new(
+            Failure::Internal,
+            Wrap {
+                source: std::io::Error::other("residual too large"),
+            },
+        )
+        .context("solving");
+        let m = e.message("cone-flatten");
+        assert!(m.starts_with("solving: component 0: residual too large\n"), "{m}");
+        assert_eq!(m.matches("residual too large").count(), 1, "{m}");
+        let e = StageError::new(Failure::Io, std::io::Error::other("gone")).context("reading x");
+        assert_eq!(e.message("mesh-io"), "reading x: gone");
     }
 
     /// Artifact errors: I/O is 1, encoding our own payload is internal, every

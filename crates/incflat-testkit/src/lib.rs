@@ -15,6 +15,7 @@
 mod dirty;
 mod fixtures;
 mod generators;
+mod stress;
 mod topology;
 mod writers;
 
@@ -31,6 +32,10 @@ pub use fixtures::{all_fixtures, clean_fixtures, fixture_files, readme, FixtureE
 pub use generators::{
     annulus, disk, double_torus, icosphere, moebius, nonmanifold_fan, quad_grid, single_triangle, subdivided_cube,
     tetrahedron, torus, two_spheres,
+};
+pub use stress::{
+    cylinder, many_components, plate_with_holes, punched, ribbon, stress_cases, transformed, with_needles,
+    with_slivers, Rng, StressCase,
 };
 pub use topology::{boundary_loop_count, component_count, edge_set, euler_characteristic};
 pub use writers::{to_obj, to_off, to_ply_ascii};
