@@ -10,7 +10,10 @@
 //!   tetrahedron, the disk, the tetrahedron with an unreferenced vertex, a welded
 //!   square);
 //! - `artifact`: `incflat_artifact::read_envelope` and `decode::<P>` for every
-//!   payload kind, then `from_artifact` on a decoded MESH payload.
+//!   payload kind, then `from_artifact` on a decoded MESH payload;
+//! - `soup`: the repair of `mesh_io::clean` on random triangle soups over a
+//!   few vertices (non-manifold edges and vertices, Moebius gluings): it must
+//!   succeed, keep positions, and `strict` must reject exactly what it repairs.
 //!
 //! Property: every call returns Ok or Err: no panic, no abort (allocation
 //! failure under a 2 GiB address-space limit, stack overflow), no input taking

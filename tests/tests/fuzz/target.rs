@@ -13,9 +13,10 @@ pub(crate) enum Target {
     ConesSings,
     ConesRawfield,
     Artifact,
+    Soup,
 }
 
-pub(crate) const TARGETS: [Target; 9] = [
+pub(crate) const TARGETS: [Target; 10] = [
     Target::Obj,
     Target::Off,
     Target::Ply,
@@ -25,6 +26,7 @@ pub(crate) const TARGETS: [Target; 9] = [
     Target::ConesSings,
     Target::ConesRawfield,
     Target::Artifact,
+    Target::Soup,
 ];
 
 impl Target {
@@ -39,6 +41,7 @@ impl Target {
             Target::ConesSings => "cones-sings",
             Target::ConesRawfield => "cones-rawfield",
             Target::Artifact => "artifact",
+            Target::Soup => "soup",
         }
     }
 
@@ -69,7 +72,7 @@ impl Target {
     }
 
     pub(crate) fn is_text(self) -> bool {
-        self != Target::Artifact
+        !matches!(self, Target::Artifact | Target::Soup)
     }
 
     /// Tokens worth inserting (keywords, headers, typical lines).
@@ -229,6 +232,13 @@ impl Target {
                 "\u{1}\0",
                 "\0\0\0\0\0\0\0\0",
             ],
+            // Triangles over the first vertices, either orientation.
+            Target::Soup => &[
+                "\u{0}\u{1}\u{2}",
+                "\u{1}\u{0}\u{3}",
+                "\u{0}\u{1}\u{4}",
+                "\u{2}\u{1}\u{0}",
+            ],
         }
     }
 }
@@ -251,6 +261,7 @@ pub(crate) fn exec(t: Target, input: &[u8], cones: &[ConeMesh]) -> Outcome {
         Target::Ply => mesh_target(InputFormat::Ply, input),
         Target::Gltf => mesh_target(InputFormat::Gltf, input),
         Target::Artifact => artifact_target(input),
+        Target::Soup => soup_target(input),
         _ => cones_target(t.cone_source().unwrap(), input, cones),
     }
 }
