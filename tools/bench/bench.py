@@ -1841,6 +1841,18 @@ def ensure_evaluator_deps():
         sys.exit(f"bench: numpy and scipy are needed by the evaluator and could not be installed: {e}")
 
 
+def kept_sections(path: Path) -> str:
+    """The sections other tools write into BENCHMARKS.md, each between
+    `<!-- section X: ... -->` and `<!-- end of section X -->` (grid_bench.py's
+    (k), the stress families' (l)), from the old file, to keep them."""
+    try:
+        old = path.read_text()
+    except OSError:
+        return ""
+    blocks = [m.group(0) for m in re.finditer(r"<!-- section (\w+):.*?-->.*?<!-- end of section \1 -->", old, re.S)]
+    return "".join("\n" + blk + "\n" for blk in blocks)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default="target/release", help="directory with the stage binaries")
@@ -1869,7 +1881,7 @@ def main():
         ensure_evaluator_deps()
     b = Bench(args)
     b.run()
-    text = b.report()
+    text = b.report() + kept_sections(Path(args.out))
     Path(args.out).write_text(text)
     log(f"wrote {args.out} ({b.elapsed / 60:.1f} min)")
 

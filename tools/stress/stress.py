@@ -132,6 +132,8 @@ def main() -> int:
         res.update(name=mesh.stem, family=family)
         if res["outcome"] == "map":
             res.update(evaluate(out / "runs" / mesh.stem / "param.obj", args.timeout))
+            doc, _ = common.inspect_json(bin_dir / "incflat-inspect", out / "runs" / mesh.stem / "param.art")
+            res["folded_cones"] = ((doc or {}).get("summary") or {}).get("seams", {}).get("folded_cones")
             if not res["verified"]:
                 res["outcome"] = "unverified map"
         rows.append(res)
@@ -156,11 +158,12 @@ def main() -> int:
              f"maps (`evalparam.py param.obj --json --seam-tol 1e-9`: seamless, 0 flipped, 0 degenerate).", "",
              "Seam error: the larger of the seam angle deviation (radians) and the seam translation deviation "
              "(relative to the UV bounding box).", "",
-             "| mesh | family | result | cones | mean distortion | flipped | seam error | seconds |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| mesh | family | result | cones | folded cones | mean distortion | flipped | seam error | seconds |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         result = r["outcome"] + (f": {r.get('error') or r.get('why')}" if r["outcome"] != "map" else "")
-        lines.append(f"| {r['name']} | {r['family']} | {result} | {fmt(r.get('cones'))} | {fmt(r.get('distortion'))} | "
+        lines.append(f"| {r['name']} | {r['family']} | {result} | {fmt(r.get('cones'))} | "
+                     f"{fmt(r.get('folded_cones'))} | {fmt(r.get('distortion'))} | "
                      f"{fmt(r.get('flipped'))} | {fmt(r.get('seam_error'), 2)} | {r['seconds']:.2f} |")
     (out / "stress.md").write_text("\n".join(lines) + "\n")
     print(f"stress: {len(rows) - len(bad)}/{len(rows)} verified; table in {common.rel(out / 'stress.md')}")
