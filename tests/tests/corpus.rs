@@ -72,71 +72,74 @@ fn shared_corpus_topology_and_errors() {
             ..Default::default()
         };
         let repaired = clean(&read.raw, &CleanOptions::default());
-        match (expected_error(name), clean(&read.raw, &strict)) {
+        // Strict: the file as it is (the index's topology), or the typed error.
+        let as_is = match (expected_error(name), clean(&read.raw, &strict)) {
             (Some((want, _)), Err(e)) => {
                 assert_eq!(variant(&e), want, "{name}: {e}");
                 assert!(
                     e.to_string().contains("line "),
                     "{name}: the message must name the line: {e}"
                 );
+                None
             }
             (Some((want, _)), Ok(_)) => panic!("{name}: expected {want} with strict, but it loaded"),
             (None, Err(e)) => panic!("{name}: unexpected error {e}"),
-            (None, Ok(c)) => {
-                let r = repaired.as_ref().unwrap_or_else(|e| panic!("{name}: {e}"));
-                assert_eq!(
-                    (&r.faces, &r.positions),
-                    (&c.faces, &c.positions),
-                    "{name}: repair changed a clean mesh"
-                );
+            (None, Ok(c)) => Some(c),
+        };
+        let c = repaired.unwrap_or_else(|e| panic!("{name}: repair failed: {e}"));
+        if let Some((_, code)) = expected_error(name) {
+            let f = c.findings.iter().find(|f| f.code == code);
+            assert!(
+                f.is_some_and(|f| f.count > 0),
+                "{name}: no {code} finding: {:?}",
+                c.findings
+            );
+        }
+        check_geometry(name, &c);
+        let Some(s) = as_is else { continue };
+        // The default differs from strict only where it zipped cracks.
+        let zipped = c.findings.iter().find(|f| f.code == "cracks").map_or(0, |f| f.count);
+        assert!(
+            zipped > 0 || (c.faces == s.faces && c.positions == s.positions),
+            "{name}: repair changed a mesh it found nothing to repair in"
+        );
+        if name == "busted_soup" {
+            // An unwelded STL soup of a closed surface: every edge a crack.
+            let t = c.mesh.component_topology();
+            assert_eq!((t.len(), t[0].euler_characteristic, t[0].n_boundary_loops), (1, 2, 0));
+            assert_eq!(zipped, t[0].n_edges);
+        }
+        n_ok += 1;
+        let unref = m["unreferenced_vertices"].as_u64().unwrap();
+        let dup_f = m["duplicate_faces"].as_u64().unwrap();
+        assert_eq!(s.positions.len() as u64, m["V"].as_u64().unwrap() - unref, "{name}: V");
+        assert_eq!(s.faces.len() as u64, m["F"].as_u64().unwrap() - dup_f, "{name}: F");
+        let topo = s.mesh.component_topology();
+        assert_eq!(
+            topo.len() as u64,
+            m["components"].as_u64().unwrap(),
+            "{name}: components"
+        );
+        let b: usize = topo.iter().map(|t| t.n_boundary_loops).sum();
+        assert_eq!(
+            b as u64,
+            m["boundary_loops"].as_u64().unwrap(),
+            "{name}: boundary loops"
+        );
+        let chi: i64 = topo.iter().map(|t| t.euler_characteristic).sum();
+        assert_eq!(chi, m["euler_characteristic"].as_i64().unwrap(), "{name}: chi");
+        if let Some(g) = m["genus"].as_u64() {
+            if topo.len() == 1 {
+                assert_eq!(u64::from(topo[0].genus), g, "{name}: genus");
             }
         }
-        match (expected_error(name), repaired) {
-            (_, Err(e)) => panic!("{name}: repair failed: {e}"),
-            (Some((_, code)), Ok(c)) => {
-                let f = c.findings.iter().find(|f| f.code == code);
-                assert!(
-                    f.is_some_and(|f| f.count > 0),
-                    "{name}: no {code} finding: {:?}",
-                    c.findings
-                );
-                check_geometry(name, &c);
-            }
-            (None, Ok(c)) => {
-                n_ok += 1;
-                let unref = m["unreferenced_vertices"].as_u64().unwrap();
-                let dup_f = m["duplicate_faces"].as_u64().unwrap();
-                assert_eq!(c.positions.len() as u64, m["V"].as_u64().unwrap() - unref, "{name}: V");
-                assert_eq!(c.faces.len() as u64, m["F"].as_u64().unwrap() - dup_f, "{name}: F");
-                let topo = c.mesh.component_topology();
-                assert_eq!(
-                    topo.len() as u64,
-                    m["components"].as_u64().unwrap(),
-                    "{name}: components"
-                );
-                let b: usize = topo.iter().map(|t| t.n_boundary_loops).sum();
-                assert_eq!(
-                    b as u64,
-                    m["boundary_loops"].as_u64().unwrap(),
-                    "{name}: boundary loops"
-                );
-                let chi: i64 = topo.iter().map(|t| t.euler_characteristic).sum();
-                assert_eq!(chi, m["euler_characteristic"].as_i64().unwrap(), "{name}: chi");
-                if let Some(g) = m["genus"].as_u64() {
-                    if topo.len() == 1 {
-                        assert_eq!(u64::from(topo[0].genus), g, "{name}: genus");
-                    }
-                }
-                let zero_area = c
-                    .findings
-                    .iter()
-                    .find(|f| f.code == "zero-area-faces")
-                    .map_or(0, |f| f.count);
-                let want = if name == "capsule_degenerate" { 200 } else { 0 };
-                assert_eq!(zero_area, want, "{name}: zero-area faces reported");
-                check_geometry(name, &c);
-            }
-        }
+        let zero_area = s
+            .findings
+            .iter()
+            .find(|f| f.code == "zero-area-faces")
+            .map_or(0, |f| f.count);
+        let want = if name == "capsule_degenerate" { 200 } else { 0 };
+        assert_eq!(zero_area, want, "{name}: zero-area faces reported");
     }
     assert!(n_ok >= 30, "only {n_ok} meshes loaded");
     // capsule_degenerate's 200 zero-area faces load (reported; the stages

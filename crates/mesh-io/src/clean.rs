@@ -13,7 +13,9 @@
 //!    orientations): then from the next corner whose fan adds no existing edge;
 //! 4. with `weld`, vertices at exactly equal positions are merged into the one
 //!    with the smallest index (`duplicate-positions`, welded); without it they
-//!    are only reported;
+//!    are reported, and (unless `strict`) merged only where two boundary edges
+//!    at the same two positions close a crack (`cracks`, zipped; see
+//!    [`crate::zip`]);
 //! 5. triangles that repeat a vertex are dropped (`repeated-vertex-faces`);
 //! 6. a triangle whose vertex set repeats an earlier one (either orientation)
 //!    is dropped (`duplicate-faces`);
@@ -257,6 +259,8 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
 
     // 4. Exactly duplicated positions.
     let mut rep: Vec<u32> = (0..nv as u32).collect();
+    let mut canon: Vec<u32> = (0..nv as u32).collect();
+    let mut dup = vec![false; nv];
     {
         let mut order: Vec<u32> = (0..nv as u32).collect();
         let key = |i: u32| raw.positions[i as usize].map(|x| if x == 0.0 { 0u64 } else { x.to_bits() });
@@ -278,6 +282,10 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
             let group: Vec<u32> = order[g..e].iter().copied().filter(|&v| used[v as usize]).collect();
             if group.len() > 1 && raw.positions[group[0] as usize].iter().all(|x| x.is_finite()) {
                 n_dup += group.len() - 1;
+                for &v in &group {
+                    canon[v as usize] = group[0];
+                    dup[v as usize] = true;
+                }
                 if ex.len() < MAX_EXAMPLES {
                     let mut ids = group
                         .iter()
@@ -307,7 +315,31 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
             n_dup,
             ex,
         );
-        if opts.weld && n_dup > 0 {
+        if !opts.weld && !opts.strict && n_dup > 0 {
+            let z = crate::zip::zip_cracks(&tris, &canon, &dup);
+            rep = z.rep;
+            let face = |f: usize| {
+                let p = tri_poly[f] as usize;
+                format!("face {p} ({})", raw.polygon_location(p))
+            };
+            report.add(
+                "cracks",
+                "zipped",
+                z.pairs.len(),
+                examples(z.pairs.iter().map(|(d1, f1, d2, f2)| {
+                    format!(
+                        "edge ({}, {}) of {} and edge ({}, {}) of {}",
+                        d1[0],
+                        d1[1],
+                        face(*f1),
+                        d2[0],
+                        d2[1],
+                        face(*f2)
+                    )
+                })),
+            );
+        }
+        if rep.iter().enumerate().any(|(v, &r)| r as usize != v) {
             for t in &mut tris {
                 for v in t.iter_mut() {
                     *v = rep[*v as usize];
@@ -404,11 +436,9 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
                 .map(|v| format!("vertex {v} ({})", raw.vertex_location(v))),
         ),
     );
-    if opts.weld {
-        for v in 0..nv {
-            if rep[v] != v as u32 {
-                vertex_of_input[v] = vertex_of_input[rep[v] as usize];
-            }
+    for v in 0..nv {
+        if rep[v] != v as u32 {
+            vertex_of_input[v] = vertex_of_input[rep[v] as usize];
         }
     }
     for t in &mut faces {

@@ -16,6 +16,7 @@ pub mod raw;
 pub mod stage;
 pub mod write_glb;
 pub mod write_obj;
+mod zip;
 
 pub use clean::{clean, CleanOptions, Cleaned, Finding, MeshError};
 pub use convert::{from_artifact, import, to_artifact, LoadError, LoadedMesh};

@@ -31,8 +31,8 @@ enum Command {
     ///
     /// Cleaning keeps the input's vertex and face order. It triangulates
     /// polygons, drops faces that repeat a vertex, duplicate faces and unused
-    /// vertices, fixes orientation, reports duplicated positions (merged with
-    /// --weld) and zero-area faces (mollified downstream), and repairs what is
+    /// vertices, fixes orientation, zips cracks (all duplicated positions
+    /// merged with --weld) and reports zero-area faces (mollified), and repairs what is
     /// not an orientable 2-manifold: non-manifold edges and vertices are split
     /// (new vertices after the input's), a non-orientable component is cut.
     /// Each repair is one report line. Non-finite coordinates and bad indices

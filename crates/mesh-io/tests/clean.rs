@@ -141,10 +141,24 @@ fn duplicate_positions_are_reported_or_welded() {
         [0.0, 1.0, 0.0],
     ];
     let r = raw(&p, &[&[0, 1, 2], &[3, 4, 5]]);
-    let c = clean(&r, &CleanOptions::default()).unwrap();
+    // Strict: reported only, two components.
+    let c = clean(&r, &STRICT).unwrap();
     assert_eq!(codes(&c), vec![("duplicate-positions", 2)]);
     assert_eq!(c.findings[0].action, "reported");
     assert_eq!(c.mesh.n_components(), 2);
+    // By default the two boundary edges at the diagonal's positions are a
+    // crack: zipped, as welding would.
+    let z = clean(&r, &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&z), vec![("duplicate-positions", 2), ("cracks", 1)]);
+    assert_eq!(z.findings[1].action, "zipped");
+    assert!(
+        z.findings[1].examples[0].contains("edge (2, 0) of face 0 (line 100) and edge (3, 4) of face 1 (line 101)"),
+        "{:?}",
+        z.findings[1]
+    );
+    assert_eq!(z.faces, vec![[0, 1, 2], [0, 2, 3]]);
+    assert_eq!(z.vertex_of_input, vec![0, 1, 2, 0, 2, 3]);
+    assert_eq!(z.mesh.n_components(), 1);
     let w = clean(
         &r,
         &CleanOptions {
@@ -159,6 +173,43 @@ fn duplicate_positions_are_reported_or_welded() {
     assert_eq!(w.vertex_of_input, vec![0, 1, 2, 0, 2, 3]);
     assert_eq!(w.input_vertex, vec![0, 1, 2, 5]);
     assert_eq!(w.mesh.n_components(), 1);
+}
+
+#[test]
+fn duplicates_that_only_touch_are_not_zipped() {
+    // Two triangles meeting at one point, each with its own copy of it:
+    // merging would make a non-manifold vertex, so they stay apart (only
+    // --weld merges them, and repair splits the vertex again).
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [-1.0, 0.0, 0.0],
+        [-1.0, -1.0, 0.0],
+    ];
+    let c = clean(&raw(&p, &[&[0, 1, 2], &[3, 4, 5]]), &CleanOptions::default()).unwrap();
+    assert_eq!(codes(&c), vec![("duplicate-positions", 1)]);
+    assert_eq!((c.positions.len(), c.mesh.n_components()), (6, 2));
+    // Three sheets on one edge: a group of three boundary edges is no crack.
+    let p = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.5, 1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.5, -1.0, 0.0],
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.5, 0.0, 1.0],
+    ];
+    let c = clean(
+        &raw(&p, &[&[0, 1, 2], &[4, 3, 5], &[6, 7, 8]]),
+        &CleanOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(codes(&c), vec![("duplicate-positions", 4)]);
+    assert_eq!(c.mesh.n_components(), 3);
 }
 
 #[test]
