@@ -57,6 +57,21 @@ fn needle_triangles_parametrize() {
     assert!(p.metrics.n_cones >= 8, "{:?}", p.metrics);
 }
 
+/// Needles 1e-9 of their neighbours: the rounding's solves lose accuracy
+/// (cotangent weights near 1e9), and the last candidate's curvature came out
+/// 0.124 from a multiple of pi/2, an internal error of cone-round ("last
+/// candidate v34 has curvature 0.1242 off a multiple of pi/2"). Its index is
+/// Gauss-Bonnet's, an integer: the map is made, exact at its cones and seams.
+#[test]
+fn needles_a_billionth_of_their_neighbours_parametrize() {
+    let mesh = incflat_testkit::with_needles(&incflat_testkit::icosphere(2), 5, 1e-9);
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("needles_1e-9.obj");
+    std::fs::write(&path, incflat_testkit::to_obj(&mesh, "needles")).unwrap();
+    let (p, _, _) = pipeline(&path, &arap_global::ArapConfig::default());
+    check("needles 1e-9", &p);
+    assert_eq!(p.metrics.folded_cones, 0, "{:?}", p.metrics);
+}
+
 #[test]
 fn zero_area_face_fixture_parametrizes() {
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../fixtures/meshes/dirty/zero_area_face.obj");

@@ -14,9 +14,30 @@
 //! "naive"` (the reference) or too many candidates, every step is one
 //! constrained solve.
 //!
+//! Ties at exactly a multiple: the flattening's saturation freezes candidates
+//! at `+-pi/2`, so its metric holds them there. Taken one at a time, each
+//! re-solve frees all the others from those values. Usually harmless, but on
+//! meshes where most candidates are frozen (polycube-like surfaces) the greedy
+//! drifts far from the flattening's metric, and the last candidate of a closed
+//! component ends far beyond `max_index` (split below onto new cones). When
+//! that happens (or the greedy fails) and at least two candidates start at an
+//! allowed multiple (within `1e-9` rad), the greedy runs again with every
+//! candidate at an allowed multiple rounded together with the one taken, and
+//! the result with the lower energy (after the split, before relocation) is
+//! kept, with a diagnostic. The genus-20 plate: 175 cones and energy 8.1e3 one
+//! at a time, 168 (one per candidate) and 9.0 together. Rounding together
+//! whenever its energy is lower would also change 19 of the 45 shared meshes,
+//! 8 for the better and 7 for the worse in mean distortion (bunny_closed
+//! +7%, chassis_upright 50 more cones and 3 folded), so it is kept to the
+//! drift it repairs.
+//!
 //! On a closed component the last candidate needs no solve: Gauss-Bonnet
-//! (`sum (L phi)_i = 0`) makes its curvature `(4 chi - sum k) pi / 2` exactly, so
-//! the indices sum to `4 chi`. On a component with boundary the boundary
+//! (`sum (L phi)_i = 0`) makes its curvature `(4 chi - sum k) pi / 2`, so its
+//! index is `4 chi - sum k` (integer arithmetic: the indices sum to `4 chi`
+//! whatever the round-off). Its curvature in the metric agrees up to round-off;
+//! on near-degenerate triangles (needles 1e-9 of their neighbours, cotangent
+//! weights near 1e9) the solves lose that accuracy, and a disagreement above
+//! `1e-6` becomes a diagnostic (it was an internal error). On a component with boundary the boundary
 //! vertices stay free and absorb the rest.
 //!
 //! # Relocation
@@ -111,6 +132,10 @@ pub struct ComponentCones {
     /// factorization of a closed component (then the KKT path ran), or a
     /// failed search (then the greedy cones are kept).
     pub relocation_notes: Vec<String>,
+    /// What the rounding notes: that the candidates already at a multiple of
+    /// pi/2 were rounded together (their energy lower than one at a time), or
+    /// that the last candidate's curvature disagreed with its index.
+    pub rounding_notes: Vec<String>,
 }
 
 /// Rounded cones and the conformal metric they define.
@@ -133,6 +158,11 @@ fn without_component(e: &RoundError) -> String {
         e => e.to_string(),
     }
 }
+
+/// A candidate within this distance (radians) of an allowed multiple of
+/// `pi/2` is already rounded: the flattening's saturated candidates sit at
+/// `+-pi/2` up to round-off.
+const EXACT: f64 = 1e-9;
 
 fn nearest_index(kappa: f64) -> (i32, f64) {
     nearest_allowed(kappa, None)
@@ -203,155 +233,58 @@ pub fn round_candidates(
         let n = p.n();
         let closed = p.interior.iter().all(|&b| b);
         let four_chi = 4 * topo[c].euler_characteristic;
-        let mut constrained: Vec<bool> = (0..n).map(|i| p.interior[i] && !is_cand[p.global[i].index()]).collect();
-        let mut rhs: Vec<f64> = p.curvature.iter().map(|k| -k).collect();
-        let phi_start: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
-        // The first choice reads the flattening's metric, every later one the
-        // metric's after its latest step.
-        let mut kappa: Vec<f64> = p.curvature_of(&phi_start);
         let cand_local: Vec<bool> = p.global.iter().map(|v| is_cand[v.index()]).collect();
-        let mut metric = Metric::new(p, cfg.solver, comp, &cand_local, phi_start)?;
-        let mut solved = false;
-        let mut remaining: Vec<usize> = (0..n).filter(|&i| cand_local[i]).collect();
+        let phi_start: Vec<f64> = p.global.iter().map(|&v| phi0[v]).collect();
+        let kappa0 = p.curvature_of(&phi_start);
+        let run = |batch: bool| greedy(p, cfg, comp, &cand_local, &phi_start, four_chi, batch);
+        let mut g = run(false);
+        // The one-at-a-time greedy drifted (its last candidate took more than
+        // `max_index`, or it failed) from a start with ties at exactly a
+        // multiple of pi/2 (the flattening's saturated candidates): round them
+        // together, and keep that if its energy is lower.
+        let exact = (0..n)
+            .filter(|&i| cand_local[i] && nearest_allowed(kappa0[i], cfg.max_index).1 <= EXACT)
+            .count();
+        let mut rounding_notes = Vec::new();
+        if exact >= 2 && g.as_ref().map_or(true, |one| one.excess > 0) {
+            let b = run(true);
+            let pick_batch = match (&g, &b) {
+                (Ok(one), Ok(all)) => one.excess > 0 && all.energy < one.energy,
+                (Err(_), Ok(_)) => true,
+                _ => false,
+            };
+            if pick_batch {
+                rounding_notes.push(match &g {
+                    Ok(one) => format!(
+                        "{exact} candidates at a multiple of pi/2 rounded together: energy {:.6e} instead of {:.6e} \
+                         one at a time, whose last candidate took {} more than max_index",
+                        b.as_ref().map_or(f64::NAN, |x| x.energy),
+                        one.energy,
+                        one.excess
+                    ),
+                    Err(e) => format!(
+                        "{exact} candidates at a multiple of pi/2 rounded together (one at a time: {})",
+                        without_component(e)
+                    ),
+                });
+                g = b;
+            }
+        }
+        let Greedy {
+            mut metric,
+            constrained,
+            mut rhs,
+            k_local,
+            order: steps,
+            solved,
+            notes,
+            ..
+        } = g?;
+        rounding_notes.extend(notes);
+        let mut k_local = k_local;
+        order.extend(steps);
         let mut sum_k = 0i64;
         let mut n_cones = 0usize;
-        let mut k_local = vec![0i32; n];
-        let mut free_last: Option<usize> = None;
-        while !remaining.is_empty() {
-            let (pos, &i) = remaining
-                .iter()
-                .enumerate()
-                .min_by_key(|(_, &i)| (queue_key(kappa[i], None), i))
-                .ok_or_else(|| RoundError::Internal("empty candidate queue".into()))?;
-            let last = closed && remaining.len() == 1;
-            // The last candidate of a closed component takes what Gauss-Bonnet leaves.
-            let (k, dist) = if last {
-                nearest_index(kappa[i])
-            } else {
-                nearest_allowed(kappa[i], cfg.max_index)
-            };
-            let before = kappa[i];
-            let v = p.global[i];
-            if k.abs() >= 4 && !(last && cfg.max_index.is_some()) {
-                return Err(RoundError::ConeTooLarge { vertex: v, k });
-            }
-            remaining.swap_remove(pos);
-            if last {
-                if dist > 1e-6 {
-                    return Err(RoundError::Internal(format!(
-                        "last candidate {v} has curvature {} off a multiple of pi/2",
-                        kappa[i]
-                    )));
-                }
-            } else {
-                constrained[i] = true;
-                rhs[i] = f64::from(k) * FRAC_PI_2 - p.curvature[i];
-                metric.resolve(p, &constrained, &rhs)?;
-                kappa = metric.kappa().to_vec();
-                solved = true;
-            }
-            order.push(RoundStep {
-                vertex: v,
-                curvature: before,
-                k,
-                energy: metric.energy(p),
-            });
-            k_local[i] = k;
-            if last {
-                free_last = Some(i);
-            }
-        }
-        // A cone beyond `max_index` (it can only be the last one of a closed
-        // component, which takes what Gauss-Bonnet leaves) is split: one unit of
-        // its index moves to a vertex two edges away, not next to any cone, with
-        // the input curvature of the same sign as large as possible; where there
-        // is no such vertex, to a neighbour that is not a cone, else to the cone
-        // of the same sign with the smallest index while that evens them out.
-        if let Some(max) = cfg.max_index {
-            while let Some(i) = (0..n)
-                .filter(|&i| k_local[i].abs() > max)
-                .max_by_key(|&i| (k_local[i].abs(), std::cmp::Reverse(i)))
-            {
-                let sign = k_local[i].signum();
-                let near_cone = |w: usize| k_local[w] != 0 || p.neighbors(w).iter().any(|&x| k_local[x] != 0);
-                let mut best: Option<usize> = None;
-                for &j in p.neighbors(i) {
-                    for &w in p.neighbors(j) {
-                        if w == i || p.neighbors(i).contains(&w) || !p.interior[w] || near_cone(w) {
-                            continue;
-                        }
-                        let better = match best {
-                            None => true,
-                            Some(b) => {
-                                (f64::from(sign) * p.curvature[w], std::cmp::Reverse(w))
-                                    .partial_cmp(&(f64::from(sign) * p.curvature[b], std::cmp::Reverse(b)))
-                                    == Some(std::cmp::Ordering::Greater)
-                            }
-                        };
-                        if better {
-                            best = Some(w);
-                        }
-                    }
-                }
-                // No room two edges away (tiny meshes: on a tetrahedron every
-                // vertex is a neighbour of every other): a neighbour that is not
-                // a cone, else the cone of the same sign with the smallest index
-                // while that evens the indices out.
-                let best = best.or_else(|| {
-                    p.neighbors(i)
-                        .iter()
-                        .copied()
-                        .filter(|&w| p.interior[w] && k_local[w] == 0)
-                        .max_by(|&a, &b| {
-                            (f64::from(sign) * p.curvature[a])
-                                .total_cmp(&(f64::from(sign) * p.curvature[b]))
-                                .then(b.cmp(&a))
-                        })
-                });
-                let Some(w) = best else {
-                    let j = (0..n)
-                        .filter(|&j| j != i && k_local[j].signum() == sign && k_local[i].abs() >= k_local[j].abs() + 2)
-                        .min_by_key(|&j| (k_local[j].abs(), j));
-                    let Some(j) = j else { break };
-                    k_local[i] -= sign;
-                    k_local[j] += sign;
-                    for x in [i, j] {
-                        if free_last != Some(x) {
-                            constrained[x] = true;
-                            rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
-                        }
-                    }
-                    metric.resolve(p, &constrained, &rhs)?;
-                    kappa = metric.kappa().to_vec();
-                    solved = true;
-                    order.push(RoundStep {
-                        vertex: p.global[j],
-                        curvature: kappa[j],
-                        k: k_local[j],
-                        energy: metric.energy(p),
-                    });
-                    continue;
-                };
-                let before_w = kappa[w];
-                k_local[i] -= sign;
-                k_local[w] = sign;
-                for x in [i, w] {
-                    if free_last != Some(x) {
-                        constrained[x] = true;
-                        rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
-                    }
-                }
-                metric.resolve(p, &constrained, &rhs)?;
-                kappa = metric.kappa().to_vec();
-                solved = true;
-                order.push(RoundStep {
-                    vertex: p.global[w],
-                    curvature: before_w,
-                    k: sign,
-                    energy: metric.energy(p),
-                });
-            }
-        }
         let mut relocation = None;
         let mut relocated = false;
         let mut relocation_notes = Vec::new();
@@ -426,6 +359,7 @@ pub fn round_candidates(
             energy: energy(p, &lphi),
             relocation,
             relocation_notes,
+            rounding_notes,
         });
     }
     cones.sort_by_key(|c| c.0);
@@ -434,6 +368,236 @@ pub fn round_candidates(
         phi,
         order,
         components,
+    })
+}
+
+/// The greedy rounding of one component and the split of a cone beyond
+/// `max_index`: the cones `k_local`, the metric, its constraints and the steps.
+/// With `batch`, candidates already at an allowed multiple of pi/2 when one of
+/// them is taken are rounded together with it (see [`round_candidates`]).
+struct Greedy {
+    metric: Metric,
+    constrained: Vec<bool>,
+    rhs: Vec<f64>,
+    k_local: Vec<i32>,
+    order: Vec<RoundStep>,
+    solved: bool,
+    /// `sum A phi^2` of the metric at the end.
+    energy: f64,
+    /// What deserves a diagnostic.
+    notes: Vec<String>,
+    /// How far the greedy's cones exceeded `max_index` before the split (the
+    /// last candidate of a closed component takes what Gauss-Bonnet leaves).
+    excess: i32,
+}
+
+fn greedy(
+    p: &LocalProblem,
+    cfg: &RoundConfig,
+    comp: u32,
+    cand_local: &[bool],
+    phi_start: &[f64],
+    four_chi: i64,
+    batch: bool,
+) -> Result<Greedy, RoundError> {
+    let n = p.n();
+    let closed = p.interior.iter().all(|&b| b);
+    let mut constrained: Vec<bool> = (0..n).map(|i| p.interior[i] && !cand_local[i]).collect();
+    let mut rhs: Vec<f64> = p.curvature.iter().map(|k| -k).collect();
+    // The first choice reads the flattening's metric, every later one the
+    // metric's after its latest step.
+    let mut kappa: Vec<f64> = p.curvature_of(phi_start);
+    let mut metric = Metric::new(p, cfg.solver, comp, cand_local, phi_start.to_vec())?;
+    let mut solved = false;
+    let mut remaining: Vec<usize> = (0..n).filter(|&i| cand_local[i]).collect();
+    let mut k_local = vec![0i32; n];
+    let mut free_last: Option<usize> = None;
+    let mut order = Vec::new();
+    let mut notes = Vec::new();
+    while !remaining.is_empty() {
+        let (pos, &i) = remaining
+            .iter()
+            .enumerate()
+            .min_by_key(|(_, &i)| (queue_key(kappa[i], None), i))
+            .ok_or_else(|| RoundError::Internal("empty candidate queue".into()))?;
+        let last = closed && remaining.len() == 1;
+        // The last candidate of a closed component takes what Gauss-Bonnet leaves.
+        let (k, dist) = if last {
+            let k = (four_chi - k_local.iter().map(|&k| i64::from(k)).sum::<i64>()) as i32;
+            (k, (kappa[i] - f64::from(k) * FRAC_PI_2).abs())
+        } else {
+            nearest_allowed(kappa[i], cfg.max_index)
+        };
+        let before = kappa[i];
+        let v = p.global[i];
+        if k.abs() >= 4 && !(last && cfg.max_index.is_some()) {
+            return Err(RoundError::ConeTooLarge { vertex: v, k });
+        }
+        remaining.swap_remove(pos);
+        if last {
+            if dist > 1e-6 {
+                notes.push(format!(
+                    "the last candidate {v} has curvature {:.6} in the rounding's metric, {:.2e} from its index {k} \
+                     (Gauss-Bonnet's); the solves lost accuracy (near-degenerate triangles?)",
+                    kappa[i], dist
+                ));
+            }
+            order.push(RoundStep {
+                vertex: v,
+                curvature: before,
+                k,
+                energy: metric.energy(p),
+            });
+            k_local[i] = k;
+            free_last = Some(i);
+            continue;
+        }
+        // Candidates already at an allowed multiple of pi/2 (the ones the
+        // flattening froze there) are rounded together with this one when
+        // it is one of them: one at a time, each re-solve would free the
+        // others from the values the flattening's metric holds them at, and
+        // the rest of the greedy would drift from that metric (the genus-80
+        // plate: 648 candidates at +-pi/2, rounded one by one to 765 cones
+        // with energy 1.2e8). A closed component keeps one for its last step.
+        let mut group = vec![(i, k, before)];
+        if batch && dist <= EXACT {
+            let mut rest: Vec<usize> = remaining
+                .iter()
+                .copied()
+                .filter(|&j| nearest_allowed(kappa[j], cfg.max_index).1 <= EXACT)
+                .collect();
+            rest.sort_unstable();
+            if closed && rest.len() == remaining.len() {
+                rest.pop();
+            }
+            for j in rest {
+                group.push((j, nearest_allowed(kappa[j], cfg.max_index).0, kappa[j]));
+            }
+            remaining.retain(|j| !group.iter().any(|b| b.0 == *j));
+        }
+        for &(j, kj, _) in &group {
+            constrained[j] = true;
+            rhs[j] = f64::from(kj) * FRAC_PI_2 - p.curvature[j];
+        }
+        metric.resolve(p, &constrained, &rhs)?;
+        kappa = metric.kappa().to_vec();
+        solved = true;
+        let energy = metric.energy(p);
+        for (j, kj, kappa_j) in group {
+            order.push(RoundStep {
+                vertex: p.global[j],
+                curvature: kappa_j,
+                k: kj,
+                energy,
+            });
+            k_local[j] = kj;
+        }
+    }
+    // A cone beyond `max_index` (it can only be the last one of a closed
+    // component, which takes what Gauss-Bonnet leaves) is split: one unit of
+    // its index moves to a vertex two edges away, not next to any cone, with
+    // the input curvature of the same sign as large as possible; where there
+    // is no such vertex, to a neighbour that is not a cone, else to the cone
+    // of the same sign with the smallest index while that evens them out.
+    let excess = cfg
+        .max_index
+        .map_or(0, |max| k_local.iter().map(|k| (k.abs() - max).max(0)).sum::<i32>());
+    if let Some(max) = cfg.max_index {
+        while let Some(i) = (0..n)
+            .filter(|&i| k_local[i].abs() > max)
+            .max_by_key(|&i| (k_local[i].abs(), std::cmp::Reverse(i)))
+        {
+            let sign = k_local[i].signum();
+            let near_cone = |w: usize| k_local[w] != 0 || p.neighbors(w).iter().any(|&x| k_local[x] != 0);
+            let mut best: Option<usize> = None;
+            for &j in p.neighbors(i) {
+                for &w in p.neighbors(j) {
+                    if w == i || p.neighbors(i).contains(&w) || !p.interior[w] || near_cone(w) {
+                        continue;
+                    }
+                    let better = match best {
+                        None => true,
+                        Some(b) => {
+                            (f64::from(sign) * p.curvature[w], std::cmp::Reverse(w))
+                                .partial_cmp(&(f64::from(sign) * p.curvature[b], std::cmp::Reverse(b)))
+                                == Some(std::cmp::Ordering::Greater)
+                        }
+                    };
+                    if better {
+                        best = Some(w);
+                    }
+                }
+            }
+            // No room two edges away (tiny meshes: on a tetrahedron every
+            // vertex is a neighbour of every other): a neighbour that is not
+            // a cone, else the cone of the same sign with the smallest index
+            // while that evens the indices out.
+            let best = best.or_else(|| {
+                p.neighbors(i)
+                    .iter()
+                    .copied()
+                    .filter(|&w| p.interior[w] && k_local[w] == 0)
+                    .max_by(|&a, &b| {
+                        (f64::from(sign) * p.curvature[a])
+                            .total_cmp(&(f64::from(sign) * p.curvature[b]))
+                            .then(b.cmp(&a))
+                    })
+            });
+            let Some(w) = best else {
+                let j = (0..n)
+                    .filter(|&j| j != i && k_local[j].signum() == sign && k_local[i].abs() >= k_local[j].abs() + 2)
+                    .min_by_key(|&j| (k_local[j].abs(), j));
+                let Some(j) = j else { break };
+                k_local[i] -= sign;
+                k_local[j] += sign;
+                for x in [i, j] {
+                    if free_last != Some(x) {
+                        constrained[x] = true;
+                        rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
+                    }
+                }
+                metric.resolve(p, &constrained, &rhs)?;
+                kappa = metric.kappa().to_vec();
+                solved = true;
+                order.push(RoundStep {
+                    vertex: p.global[j],
+                    curvature: kappa[j],
+                    k: k_local[j],
+                    energy: metric.energy(p),
+                });
+                continue;
+            };
+            let before_w = kappa[w];
+            k_local[i] -= sign;
+            k_local[w] = sign;
+            for x in [i, w] {
+                if free_last != Some(x) {
+                    constrained[x] = true;
+                    rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
+                }
+            }
+            metric.resolve(p, &constrained, &rhs)?;
+            kappa = metric.kappa().to_vec();
+            solved = true;
+            order.push(RoundStep {
+                vertex: p.global[w],
+                curvature: before_w,
+                k: sign,
+                energy: metric.energy(p),
+            });
+        }
+    }
+    let energy = metric.energy(p);
+    Ok(Greedy {
+        metric,
+        constrained,
+        rhs,
+        k_local,
+        order,
+        solved,
+        energy,
+        notes,
+        excess,
     })
 }
 
@@ -506,6 +670,7 @@ pub fn metric_for_cones(
             energy: energy(p, &lphi),
             relocation: None,
             relocation_notes: Vec::new(),
+            rounding_notes: Vec::new(),
         });
     }
     let mut cones: Vec<(VertexId, i32)> = cones.iter().copied().filter(|c| c.1 != 0).collect();

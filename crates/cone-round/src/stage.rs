@@ -125,6 +125,9 @@ fn diagnostics(rounded: &RoundedCones, metric: HolonomyMetric) -> Vec<String> {
     };
     let plural = |n: usize, what: &str| format!("{n} {what}{}", if n == 1 { "" } else { "s" });
     for (i, c) in rounded.components.iter().enumerate() {
+        for w in &c.rounding_notes {
+            out.push(format!("component {i}: rounding: {w}"));
+        }
         if let Some(r) = &c.relocation {
             out.push(format!(
                 "component {i}: relocation: {} in {} ({} in {}, {} recomputed), energy {:.6e} -> {:.6e}",

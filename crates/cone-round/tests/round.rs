@@ -145,3 +145,59 @@ fn a_tetrahedron_gets_four_cones_of_index_two() {
     assert!(r.cones.iter().all(|c| c.1 == 2), "{:?}", r.cones);
     assert_eq!(r.components[0].sum_k, 8);
 }
+
+/// The boundary of a plate with `g` square holes (a polycube surface, one
+/// cell thick): its corners carry exactly `+-pi/2`, and the flattening's
+/// isolation rule moves half of them by one edge, where saturation freezes
+/// them at `+-pi/2`. Rounding those candidates one at a time frees the others
+/// from the values the flattening's metric holds them at; the greedy then
+/// drifts (genus 20: 175 cones, energy 8.1e3 instead of 168 and 9.0, and a last
+/// candidate beyond `max_index` split onto 7 more). Rounded together they
+/// keep the flattening's metric: one cone per candidate, same energy.
+#[test]
+fn candidates_frozen_at_a_multiple_keep_the_flattening_metric() {
+    for g in [12u32, 20] {
+        let plate = incflat_testkit::plate_with_holes(g, 2);
+        let m = ManifoldMesh::new(plate.positions.len(), &plate.faces).unwrap();
+        let p = VertexData::from_vec(plate.positions.clone());
+        let f = flatten(&m, &p, &FlattenConfig::default()).unwrap();
+        let ids: Vec<VertexId> = f.candidates.iter().map(|c| c.0).collect();
+        assert_eq!(
+            ids.len() as u32,
+            8 * g + 8,
+            "genus {g}: one candidate per polycube corner"
+        );
+        assert!(
+            f.candidates.iter().all(|c| (c.1.abs() - FRAC_PI_2).abs() < 1e-9),
+            "genus {g}: every candidate frozen at +-pi/2"
+        );
+        let e_flat = f.components[0].energy;
+        let no_relocation = RoundConfig {
+            relocate: false,
+            ..Default::default()
+        };
+        let r = round_candidates(&m, &p, &ids, &f.phi, &no_relocation).unwrap();
+        assert_eq!(r.cones.len(), ids.len(), "genus {g}: {} cones", r.cones.len());
+        assert_eq!(r.components[0].sum_k, 4 * (2 - 2 * i64::from(g)));
+        let k_of: std::collections::BTreeMap<VertexId, i32> = r.cones.iter().copied().collect();
+        for c in &f.candidates {
+            assert_eq!(
+                k_of.get(&c.0),
+                Some(&((c.1 / FRAC_PI_2).round() as i32)),
+                "genus {g}: candidate {}",
+                c.0
+            );
+        }
+        let e = r.components[0].energy;
+        assert!(
+            (e - e_flat).abs() <= 1e-9 * e_flat,
+            "genus {g}: energy {e} vs the flattening's {e_flat}"
+        );
+        assert_eq!(
+            r.components[0].rounding_notes.len(),
+            1,
+            "genus {g}: {:?}",
+            r.components[0].rounding_notes
+        );
+    }
+}
