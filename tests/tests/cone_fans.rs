@@ -48,3 +48,40 @@ fn default_config_opens_every_fan_on_eight() {
     // Opening the fans costs some distortion, not a lot.
     assert!(f.mean_distortion < 1.15 * d.mean_distortion, "{f:?} vs {d:?}");
 }
+
+/// The unfolding pass (`incflat_arap::unfold`): on the high-genus stress
+/// plates (polycube surfaces one cell thick, cones two edges apart) the
+/// minimization ends with folded cones, each next to a branch point; pushing
+/// the branch point through the cone and minimizing again opens the fan. Off
+/// (`unfold_rounds = 0`), genus 50 keeps 1 and genus 80 keeps 14; on, 0 and 2.
+#[test]
+fn unfolding_opens_folded_fans_on_the_high_genus_plates() {
+    for (g, most) in [(50u32, 0u64), (80, 2)] {
+        let plate = incflat_testkit::plate_with_holes(g, 2);
+        let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("plate_genus{g}.obj"));
+        std::fs::write(&path, incflat_testkit::to_obj(&plate, "plate")).unwrap();
+        let off = ArapConfig {
+            unfold_rounds: 0,
+            ..ArapConfig::default()
+        };
+        let (before, _, _) = common::pipeline(&path, &off);
+        let (after, _, _) = common::pipeline(&path, &ArapConfig::default());
+        let (b, a) = (&before.metrics, &after.metrics);
+        eprintln!(
+            "genus {g}: folded cones {} -> {}, branch points {} -> {}, mean distortion {:.4} -> {:.4}",
+            b.folded_cones, a.folded_cones, b.branch_points, a.branch_points, b.mean_distortion, a.mean_distortion
+        );
+        assert!(before.result.unfolding.is_none());
+        assert!(b.folded_cones > most, "genus {g}: {b:?}");
+        assert!(a.folded_cones <= most, "genus {g}: {a:?}");
+        let u = after.result.unfolding.unwrap();
+        assert_eq!(
+            (u.folded_before as u64, u.folded_after as u64),
+            (b.folded_cones, a.folded_cones)
+        );
+        assert_eq!(a.flipped, 0, "genus {g}");
+        assert!(a.max_seam_residual < 1e-10, "genus {g}: {a:?}");
+        assert!(a.max_cone_angle_error < 1e-8, "genus {g}: {a:?}");
+        assert!(a.energy < b.energy, "genus {g}: energy {} -> {}", b.energy, a.energy);
+    }
+}

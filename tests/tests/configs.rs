@@ -24,8 +24,13 @@ fn differences<C: DeserializeOwned + Serialize + Default>(text: &str) -> BTreeSe
         serde_json::to_value(C::default()).unwrap(),
     );
     let (a, b) = (a.as_object().unwrap(), b.as_object().unwrap());
-    assert_eq!(a.len(), b.len());
-    a.iter().filter(|(k, v)| b[*k] != **v).map(|(k, _)| k.clone()).collect()
+    // A field serialized only away from its default (`unfold_rounds`) is
+    // missing from the default's object: it differs where it is present.
+    assert!(b.keys().all(|k| a.contains_key(k)), "{a:?} lacks a field of {b:?}");
+    a.iter()
+        .filter(|(k, v)| b.get(*k) != Some(*v))
+        .map(|(k, _)| k.clone())
+        .collect()
 }
 
 /// The fields a file says it changes on purpose.

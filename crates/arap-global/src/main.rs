@@ -40,7 +40,7 @@ struct Args {
     /// A TOML config (fields: init = "cross-field" | "lscm" | "conformal" |
     /// "conformal-scale", method = "fold-aware" | "local-global", tolerance,
     /// max_iterations, flip_repair_rounds, flip_penalty, conformal_iterations,
-    /// cone_weight, cone_rings, step_guard; see config/arap-global.toml and
+    /// cone_weight, cone_rings, step_guard, unfold_rounds; see config/arap-global.toml and
     /// config/arap-global-unguarded.toml).
     #[arg(long)]
     config: Option<PathBuf>,

@@ -74,6 +74,14 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
     };
     let p = parametrize_with_phi(&loaded.mesh, &loaded.positions, seams, &field.theta, Some(&phi), cfg)
         .map_err(|e| blame_producer(e.into(), "XFLD", &field_art.provenance.producer, &["cross-field"]))?;
+    if let Some(u) = p.result.unfolding {
+        let line = format!(
+            "unfolding: {} folded cones -> {} in {} rounds ({} kept)",
+            u.folded_before, u.folded_after, u.rounds, u.kept
+        );
+        note(&format!("arap-global: {line}"));
+        run.diagnose(line);
+    }
     let payload = crate::artifact::to_payload(&p, cfg.init);
     run.write(files.output, cfg, &payload)?;
     let m = &p.metrics;

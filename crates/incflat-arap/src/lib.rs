@@ -15,11 +15,12 @@
 //! - [`repair`]: the flip repair's penalty rounds (any preconditioner, so a
 //!   caller can hold unknowns fixed);
 //! - [`solve`]: the whole minimization (start, local-global or fold-aware,
-//!   flip repair) under an [`ArapConfig`];
+//!   flip repair, [`unfold`]ing of folded cones) under an [`ArapConfig`];
 //! - [`metrics`]: distortion, flips, folded cones, branch points, seam residual;
 //! - [`layout`]: components side by side.
 //!
-//! Imports run one way: `solve -> repair -> {lbfgs -> penalty, metrics} -> energy -> seamless`,
+//! Imports run one way (`unfold` and `solve` call each other: the pass reruns
+//! the fold-aware minimization): `solve -> unfold -> repair -> {lbfgs -> penalty, metrics} -> energy -> seamless`,
 //! and `solve -> global -> energy`.
 //! Nothing here reads files or prints.
 
@@ -32,6 +33,7 @@ pub mod penalty;
 pub mod repair;
 pub mod seamless;
 pub mod solve;
+pub mod unfold;
 
 pub use energy::{distortion, frames, jacobian, Frame};
 pub use layout::layout_components;
@@ -41,6 +43,7 @@ pub use penalty::{max_step, max_step_margin, Penalty};
 pub use repair::{flipped_faces, unflip, RepairOptions, RepairRound};
 pub use seamless::{ipow, max_seam_residual, SeamlessError, SeamlessSpace, Seams, Unknown};
 pub use solve::{iterations_within, solve, ArapConfig, ArapResult, Init, Method};
+pub use unfold::Unfolding;
 
 use incflat_mesh::{FaceData, FaceId, ManifoldMesh};
 

@@ -39,6 +39,7 @@ use crate::global::{global_rhs, global_system, lscm, System};
 use crate::lbfgs::{lbfgs, LbfgsOptions};
 use crate::repair::{check_finite, unflip, RepairOptions, RepairRound};
 use crate::seamless::SeamlessSpace;
+use crate::unfold::{unfold, Unfolding};
 use crate::{ArapError, ArapProblem};
 
 /// How ARAP is started.
@@ -113,6 +114,17 @@ pub struct ArapConfig {
     /// [`Method::FoldAware`]: limit every L-BFGS step so that no triangle with
     /// `det J > 0` degenerates (then the map keeps its winding class).
     pub step_guard: bool,
+    /// At most this many rounds of the unfolding pass after the minimization
+    /// (0: off; see [`crate::unfold`]). Not serialized at its default 8, so
+    /// the artifacts of configurations without it do not change.
+    #[serde(skip_serializing_if = "is_default_unfold_rounds")]
+    pub unfold_rounds: u32,
+}
+
+const DEFAULT_UNFOLD_ROUNDS: u32 = 8;
+
+fn is_default_unfold_rounds(n: &u32) -> bool {
+    *n == DEFAULT_UNFOLD_ROUNDS
 }
 
 impl Default for ArapConfig {
@@ -128,6 +140,7 @@ impl Default for ArapConfig {
             cone_weight: 10.0,
             cone_rings: 2,
             step_guard: true,
+            unfold_rounds: DEFAULT_UNFOLD_ROUNDS,
         }
     }
 }
@@ -145,16 +158,18 @@ pub struct ArapResult {
     pub converged: bool,
     /// Flip repair rounds after the main iteration.
     pub repair: Vec<RepairRound>,
+    /// What the unfolding pass did (`None`: no folded cone, or off).
+    pub unfolding: Option<Unfolding>,
 }
 
 /// The current map: the reduced unknowns and the UVs `u = P x` they give.
-struct State {
-    x: Vec<c64>,
-    uv: Vec<c64>,
+pub(crate) struct State {
+    pub(crate) x: Vec<c64>,
+    pub(crate) uv: Vec<c64>,
 }
 
 impl State {
-    fn new(space: &SeamlessSpace, x: Vec<c64>) -> Self {
+    pub(crate) fn new(space: &SeamlessSpace, x: Vec<c64>) -> Self {
         let uv = space.expand(&x);
         State { x, uv }
     }
@@ -230,7 +245,7 @@ fn unflip_rounds(
 /// penalty until its relative decrease per iteration falls below a tenth of the
 /// tolerance (L-BFGS steps are smaller than local-global ones). Pushes the ARAP
 /// energy after every L-BFGS step.
-fn fold_aware(
+pub(crate) fn fold_aware(
     ctx: &Ctx<'_>,
     system: &System,
     st: &mut State,
@@ -263,13 +278,13 @@ fn fold_aware(
     Ok((iterations, m.iterations < cfg.max_iterations))
 }
 
-struct Ctx<'a> {
-    mesh: &'a ManifoldMesh,
-    space: &'a SeamlessSpace,
-    frames: &'a FaceData<Frame>,
-    cones: &'a [(VertexId, i32)],
-    cfg: &'a ArapConfig,
-    total_area: f64,
+pub(crate) struct Ctx<'a> {
+    pub(crate) mesh: &'a ManifoldMesh,
+    pub(crate) space: &'a SeamlessSpace,
+    pub(crate) frames: &'a FaceData<Frame>,
+    pub(crate) cones: &'a [(VertexId, i32)],
+    pub(crate) cfg: &'a ArapConfig,
+    pub(crate) total_area: f64,
 }
 
 impl Ctx<'_> {
@@ -386,6 +401,16 @@ pub fn solve(
     // of any inversion, pull the repaired triangles back towards zero area:
     // the ARAP minimum is folded. So the repaired map is the result.)
     let (repair, _) = unflip_rounds(&ctx, &system, &mut st, &mut history, &mut iterations)?;
+    let mut converged = converged;
+    let unfolding = unfold(
+        &ctx,
+        &system,
+        &mut st,
+        &mut history,
+        &mut iterations,
+        &mut converged,
+        cfg.unfold_rounds,
+    )?;
     let uv = st.uv;
     Ok(ArapResult {
         uv,
@@ -393,6 +418,7 @@ pub fn solve(
         iterations,
         converged,
         repair,
+        unfolding,
     })
 }
 
