@@ -46,15 +46,18 @@ fn main() -> ExitCode {
     let mut ci = false;
     let mut bunny = None;
     let mut args = std::env::args_os().skip(1);
+    let mut bad = false;
     while let Some(a) = args.next() {
         match a.to_str() {
             Some("--ci") => ci = true,
             Some("--bunny") => bunny = args.next().map(PathBuf::from),
+            // Any other option (`--help` included) is no output directory.
+            Some(o) if o.starts_with('-') => bad = true,
             _ if dir.is_none() => dir = Some(PathBuf::from(a)),
-            _ => dir = None,
+            _ => bad = true,
         }
     }
-    let Some(dir) = dir else {
+    let (Some(dir), false) = (dir, bad) else {
         eprintln!("usage: gen-stress OUT_DIR [--ci] [--bunny PATH]");
         return ExitCode::from(2);
     };
