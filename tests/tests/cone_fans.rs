@@ -57,9 +57,7 @@ fn default_config_opens_every_fan_on_eight() {
 #[test]
 fn unfolding_opens_folded_fans_on_the_high_genus_plates() {
     for (g, most) in [(50u32, 0u64), (80, 2)] {
-        let plate = incflat_testkit::plate_with_holes(g, 2);
-        let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("plate_genus{g}.obj"));
-        std::fs::write(&path, incflat_testkit::to_obj(&plate, "plate")).unwrap();
+        let path = common::write_generated(&incflat_testkit::plate_with_holes(g, 2), &format!("plate_genus{g}"));
         let off = ArapConfig {
             unfold_rounds: 0,
             ..ArapConfig::default()

@@ -13,7 +13,7 @@ mod common;
 
 use std::path::PathBuf;
 
-use common::pipeline;
+use common::{pipeline, write_generated};
 
 fn check(name: &str, p: &arap_global::Parametrization) {
     let m = &p.metrics;
@@ -50,9 +50,7 @@ fn check(name: &str, p: &arap_global::Parametrization) {
 #[test]
 fn needle_triangles_parametrize() {
     let mesh = incflat_testkit::with_needles(&incflat_testkit::icosphere(2), 5, 1e-7);
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("needles.obj");
-    std::fs::write(&path, incflat_testkit::to_obj(&mesh, "needles")).unwrap();
-    let (p, _, _) = pipeline(&path, &arap_global::ArapConfig::default());
+    let (p, _, _) = pipeline(&write_generated(&mesh, "needles"), &arap_global::ArapConfig::default());
     check("needles", &p);
     assert!(p.metrics.n_cones >= 8, "{:?}", p.metrics);
 }
@@ -65,9 +63,10 @@ fn needle_triangles_parametrize() {
 #[test]
 fn needles_a_billionth_of_their_neighbours_parametrize() {
     let mesh = incflat_testkit::with_needles(&incflat_testkit::icosphere(2), 5, 1e-9);
-    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("needles_1e-9.obj");
-    std::fs::write(&path, incflat_testkit::to_obj(&mesh, "needles")).unwrap();
-    let (p, _, _) = pipeline(&path, &arap_global::ArapConfig::default());
+    let (p, _, _) = pipeline(
+        &write_generated(&mesh, "needles_1e-9"),
+        &arap_global::ArapConfig::default(),
+    );
     check("needles 1e-9", &p);
     assert_eq!(p.metrics.folded_cones, 0, "{:?}", p.metrics);
 }

@@ -543,34 +543,23 @@ fn greedy(
                             .then(b.cmp(&a))
                     })
             });
-            let Some(w) = best else {
-                let j = (0..n)
-                    .filter(|&j| j != i && k_local[j].signum() == sign && k_local[i].abs() >= k_local[j].abs() + 2)
-                    .min_by_key(|&j| (k_local[j].abs(), j));
-                let Some(j) = j else { break };
-                k_local[i] -= sign;
-                k_local[j] += sign;
-                for x in [i, j] {
-                    if free_last != Some(x) {
-                        constrained[x] = true;
-                        rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
-                    }
+            // The step records the curvature of `to` before the move; the
+            // last resort (a cone of the same sign) has always recorded it
+            // after the move.
+            let (to, record_before) = match best {
+                Some(w) => (w, true),
+                None => {
+                    let j = (0..n)
+                        .filter(|&j| j != i && k_local[j].signum() == sign && k_local[i].abs() >= k_local[j].abs() + 2)
+                        .min_by_key(|&j| (k_local[j].abs(), j));
+                    let Some(j) = j else { break };
+                    (j, false)
                 }
-                metric.resolve(p, &constrained, &rhs)?;
-                kappa = metric.kappa().to_vec();
-                solved = true;
-                order.push(RoundStep {
-                    vertex: p.global[j],
-                    curvature: kappa[j],
-                    k: k_local[j],
-                    energy: metric.energy(p),
-                });
-                continue;
             };
-            let before_w = kappa[w];
+            let before = kappa[to];
             k_local[i] -= sign;
-            k_local[w] = sign;
-            for x in [i, w] {
+            k_local[to] += sign;
+            for x in [i, to] {
                 if free_last != Some(x) {
                     constrained[x] = true;
                     rhs[x] = f64::from(k_local[x]) * FRAC_PI_2 - p.curvature[x];
@@ -580,9 +569,9 @@ fn greedy(
             kappa = metric.kappa().to_vec();
             solved = true;
             order.push(RoundStep {
-                vertex: p.global[w],
-                curvature: before_w,
-                k: sign,
+                vertex: p.global[to],
+                curvature: if record_before { before } else { kappa[to] },
+                k: k_local[to],
                 energy: metric.energy(p),
             });
         }

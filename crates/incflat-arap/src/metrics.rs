@@ -87,18 +87,8 @@ pub fn metrics(
                 .iter()
                 .map(|e| (e - TAU * (e / TAU).round()).abs())
                 .fold(0.0, f64::max),
-            folded_cones: errors.iter().filter(|&&e| e > 1e-6).count() as u64,
-            branch_points: {
-                let regular: Vec<(VertexId, i32)> = mesh
-                    .vertices()
-                    .filter(|&v| !mesh.is_boundary_vertex(v) && !cones.iter().any(|c| c.0 == v))
-                    .map(|v| (v, 0))
-                    .collect();
-                cone_angle_errors(mesh, space, &regular, uv)
-                    .iter()
-                    .filter(|&&e| e > 1e-6)
-                    .count() as u64
-            },
+            folded_cones: errors.iter().filter(|&&e| e > ANGLE_OFF).count() as u64,
+            branch_points: branch_points(mesh, space, cones, uv).iter().filter(|&&b| b).count() as u64,
             area_ratio: uv_area / area.max(f64::MIN_POSITIVE),
             min_det,
         },
@@ -106,6 +96,31 @@ pub fn metrics(
 }
 
 /// `|UV angle sum - (2 pi - k pi/2)|` for every cone.
+/// An angle sum off its target by more than this (radians) is off by a
+/// non-zero multiple of `2 pi` (a folded cone, a branch point); round-off
+/// stays far below.
+pub const ANGLE_OFF: f64 = 1e-6;
+
+/// Per vertex, whether it is a branch point: an interior vertex that is no
+/// cone whose UV angle sum is a multiple of `2 pi` other than `2 pi` (off by
+/// more than [`ANGLE_OFF`]).
+pub fn branch_points(mesh: &ManifoldMesh, space: &SeamlessSpace, cones: &[(VertexId, i32)], uv: &[c64]) -> Vec<bool> {
+    let mut is_cone = vec![false; mesh.n_vertices()];
+    for c in cones {
+        is_cone[c.0.index()] = true;
+    }
+    let regular: Vec<(VertexId, i32)> = mesh
+        .vertices()
+        .filter(|&v| !mesh.is_boundary_vertex(v) && !is_cone[v.index()])
+        .map(|v| (v, 0))
+        .collect();
+    let mut branch = vec![false; mesh.n_vertices()];
+    for (r, e) in regular.iter().zip(cone_angle_errors(mesh, space, &regular, uv)) {
+        branch[r.0.index()] = e > ANGLE_OFF;
+    }
+    branch
+}
+
 pub fn cone_angle_errors(
     mesh: &ManifoldMesh,
     space: &SeamlessSpace,

@@ -119,7 +119,7 @@ pub fn unflip(
             energy_after: e,
             folded_cones_after: cone_angle_errors(mesh, space, cones, &uv)
                 .iter()
-                .filter(|&&e| e > 1e-6)
+                .filter(|&&e| e > crate::metrics::ANGLE_OFF)
                 .count(),
         });
         flipped = now;

@@ -38,7 +38,7 @@ use faer::c64;
 use incflat_mesh::{HalfedgeId, ManifoldMesh, VertexId};
 
 use crate::global::System;
-use crate::metrics::cone_angle_errors;
+use crate::metrics::{branch_points, cone_angle_errors, ANGLE_OFF};
 use crate::repair::flipped_faces;
 use crate::seamless::{SeamlessSpace, Unknown};
 use crate::solve::{fold_aware, Ctx, State};
@@ -60,9 +60,6 @@ pub struct Unfolding {
 /// The push fractions `f`, tried in turn after a rejected round.
 const FRACTIONS: [f64; 4] = [0.5, 1.0, 2.0, 0.25];
 
-/// Angle sums off by more than this are off by a multiple of `2 pi`.
-const OFF: f64 = 1e-6;
-
 /// The folded cones of a map, its branch points, and how many of the folded
 /// cones have no branch point next to them.
 struct Folds {
@@ -77,24 +74,14 @@ impl Folds {
         let folded: Vec<VertexId> = cones
             .iter()
             .zip(&errors)
-            .filter(|(_, &e)| e > OFF)
+            .filter(|(_, &e)| e > ANGLE_OFF)
             .map(|(c, _)| c.0)
             .collect();
-        let mut is_cone = vec![false; mesh.n_vertices()];
-        for c in cones {
-            is_cone[c.0.index()] = true;
-        }
-        let mut branch = vec![false; mesh.n_vertices()];
-        if !folded.is_empty() {
-            let regular: Vec<(VertexId, i32)> = mesh
-                .vertices()
-                .filter(|&v| !mesh.is_boundary_vertex(v) && !is_cone[v.index()])
-                .map(|v| (v, 0))
-                .collect();
-            for (r, e) in regular.iter().zip(cone_angle_errors(mesh, space, &regular, uv)) {
-                branch[r.0.index()] = e > OFF;
-            }
-        }
+        let branch = if folded.is_empty() {
+            vec![false; mesh.n_vertices()]
+        } else {
+            branch_points(mesh, space, cones, uv)
+        };
         let far = folded
             .iter()
             .filter(|&&c| !mesh.outgoing(c).any(|h| branch[mesh.tip(h).index()]))

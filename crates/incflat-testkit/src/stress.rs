@@ -179,10 +179,9 @@ pub fn cylinder(length: f64, around: u32, along: u32) -> Mesh {
     Mesh { positions, faces }
 }
 
-/// `mesh` with every `every`-th face split in three at a point that lies at
-/// `eps` (relative to the edge) off the midpoint of its first edge: one sliver
-/// (angles about `2 eps` radians) and two half triangles per split face.
-pub fn with_slivers(mesh: &Mesh, every: usize, eps: f64) -> Mesh {
+/// `mesh` with every `every`-th face `(a, b, c)` split in three at the point
+/// `at(pa, pb, pc)` (a new vertex `s`: faces `(a, b, s)`, `(b, c, s)`, `(c, a, s)`).
+fn split_every(mesh: &Mesh, every: usize, at: impl Fn([f64; 3], [f64; 3], [f64; 3]) -> [f64; 3]) -> Mesh {
     let mut out = Mesh {
         positions: mesh.positions.clone(),
         faces: Vec::with_capacity(mesh.faces.len() + 2 * mesh.faces.len() / every.max(1)),
@@ -192,13 +191,11 @@ pub fn with_slivers(mesh: &Mesh, every: usize, eps: f64) -> Mesh {
             out.faces.push([a, b, c]);
             continue;
         }
-        let (pa, pb, pc) = (
+        let p = at(
             mesh.positions[a as usize],
             mesh.positions[b as usize],
             mesh.positions[c as usize],
         );
-        let m: [f64; 3] = std::array::from_fn(|k| 0.5 * (pa[k] + pb[k]));
-        let p: [f64; 3] = std::array::from_fn(|k| m[k] + eps * (pc[k] - m[k]));
         out.positions.push(p);
         let s = (out.positions.len() - 1) as u32;
         out.faces.push([a, b, s]);
@@ -208,33 +205,24 @@ pub fn with_slivers(mesh: &Mesh, every: usize, eps: f64) -> Mesh {
     out
 }
 
+/// `mesh` with every `every`-th face split in three at a point that lies at
+/// `eps` (relative to the edge) off the midpoint of its first edge: one sliver
+/// (angles about `2 eps` radians) and two half triangles per split face.
+pub fn with_slivers(mesh: &Mesh, every: usize, eps: f64) -> Mesh {
+    split_every(mesh, every, |pa, pb, pc| {
+        let m: [f64; 3] = std::array::from_fn(|k| 0.5 * (pa[k] + pb[k]));
+        std::array::from_fn(|k| m[k] + eps * (pc[k] - m[k]))
+    })
+}
+
 /// `mesh` with every `every`-th face `(a, b, c)` split in three at a point
 /// `p = a + eps (m - a)`, `m` the midpoint of `bc`: `p` almost on top of `a`,
 /// so two needles (angles about `eps` radians, at `b` and at `c`) and one
 /// nearly whole triangle per split face.
 pub fn with_needles(mesh: &Mesh, every: usize, eps: f64) -> Mesh {
-    let mut out = Mesh {
-        positions: mesh.positions.clone(),
-        faces: Vec::with_capacity(mesh.faces.len() + 2 * mesh.faces.len() / every.max(1)),
-    };
-    for (f, &[a, b, c]) in mesh.faces.iter().enumerate() {
-        if f % every.max(1) != 0 {
-            out.faces.push([a, b, c]);
-            continue;
-        }
-        let (pa, pb, pc) = (
-            mesh.positions[a as usize],
-            mesh.positions[b as usize],
-            mesh.positions[c as usize],
-        );
-        let p: [f64; 3] = std::array::from_fn(|k| pa[k] + eps * (0.5 * (pb[k] + pc[k]) - pa[k]));
-        out.positions.push(p);
-        let s = (out.positions.len() - 1) as u32;
-        out.faces.push([a, b, s]);
-        out.faces.push([b, c, s]);
-        out.faces.push([c, a, s]);
-    }
-    out
+    split_every(mesh, every, |pa, pb, pc| {
+        std::array::from_fn(|k| pa[k] + eps * (0.5 * (pb[k] + pc[k]) - pa[k]))
+    })
 }
 
 /// `mesh` with every position scaled by `s` and then moved by `t`.

@@ -77,7 +77,7 @@ fn endpoints(faces: &[[u32; 3]], s: usize) -> (u32, u32) {
 }
 
 /// Slots grouped by undirected edge: `(min, max, slot)` sorted.
-fn edge_groups(faces: &[[u32; 3]]) -> Vec<(u32, u32, u32)> {
+pub(crate) fn edge_groups(faces: &[[u32; 3]]) -> Vec<(u32, u32, u32)> {
     let mut keys: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * faces.len());
     for (f, t) in faces.iter().enumerate() {
         for i in 0..3 {
@@ -89,17 +89,9 @@ fn edge_groups(faces: &[[u32; 3]]) -> Vec<(u32, u32, u32)> {
     keys
 }
 
-/// Calls `each` with every run of equal edges in `keys`.
-fn for_each_group(keys: &[(u32, u32, u32)], mut each: impl FnMut(&[(u32, u32, u32)])) {
-    let mut g = 0;
-    while g < keys.len() {
-        let mut e = g + 1;
-        while e < keys.len() && keys[e].0 == keys[g].0 && keys[e].1 == keys[g].1 {
-            e += 1;
-        }
-        each(&keys[g..e]);
-        g = e;
-    }
+/// The runs of equal edges in `keys` (as sorted by [`edge_groups`]).
+pub(crate) fn edge_runs(keys: &[(u32, u32, u32)]) -> impl Iterator<Item = &[(u32, u32, u32)]> {
+    keys.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1))
 }
 
 /// Pairs, orients and (unless `strict`) splits: see the module docs. On
@@ -115,11 +107,7 @@ pub(crate) fn make_manifold(
     let mut rep = Repairs::default();
     let mut pair = vec![NONE; 3 * nf];
     let keys = edge_groups(faces);
-    let mut error = None;
-    for_each_group(&keys, |group| {
-        if error.is_some() {
-            return;
-        }
+    for group in edge_runs(&keys) {
         match group.len() {
             1 => {}
             2 => {
@@ -130,8 +118,7 @@ pub(crate) fn make_manifold(
                 let mut fs: Vec<usize> = group.iter().map(|k| (k.2 / 3) as usize).collect();
                 fs.dedup();
                 if strict {
-                    error = Some(non_manifold_edge(group, &fs, names));
-                    return;
+                    return Err(non_manifold_edge(group, &fs, names));
                 }
                 let mut left: Vec<u32> = group.iter().map(|k| k.2).collect();
                 while left.len() >= 2 {
@@ -148,9 +135,6 @@ pub(crate) fn make_manifold(
                 rep.split_edges.push((group[0].0, group[0].1, fs));
             }
         }
-    });
-    if let Some(e) = error {
-        return Err(e);
     }
     orient(faces, &mut pair, strict, names, &mut rep)?;
     if !strict {
@@ -323,10 +307,10 @@ fn split_fans(faces: &mut [[u32; 3]], n_vertices: usize, pair: &mut [u32], rep: 
         // An edge must now carry one pair or one face.
         let keys = edge_groups(faces);
         let mut tangled = Vec::new();
-        for_each_group(&keys, |group| {
+        for group in edge_runs(&keys) {
             let ok = group.len() == 1 || (group.len() == 2 && pair[group[0].2 as usize] == group[1].2);
             if ok {
-                return;
+                continue;
             }
             let s = group[0].2 as usize;
             let keep = if pair[s] != NONE && group.iter().any(|k| k.2 == pair[s]) {
@@ -335,7 +319,7 @@ fn split_fans(faces: &mut [[u32; 3]], n_vertices: usize, pair: &mut [u32], rep: 
                 [s / 3, s / 3]
             };
             tangled.extend(group.iter().map(|k| (k.2 / 3) as usize).filter(|f| !keep.contains(f)));
-        });
+        }
         if tangled.is_empty() {
             rep.split_vertices = fans
                 .iter()

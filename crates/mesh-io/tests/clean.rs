@@ -15,6 +15,24 @@ fn raw(positions: &[[f64; 3]], polys: &[&[i64]]) -> RawMesh {
 
 const TET: [[f64; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 const TET_F: [&[i64]; 4] = [&[0, 2, 1], &[0, 1, 3], &[1, 2, 3], &[0, 3, 2]];
+/// Three triangles on the edge (0, 1) (the input line of face `f` is `100 + f`).
+const FAN3: [[f64; 3]; 5] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [0.5, 1.0, 0.0],
+    [0.5, -1.0, 0.0],
+    [0.5, 0.0, 1.0],
+];
+const FAN3_F: [&[i64]; 3] = [&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]];
+/// Two triangles that share only vertex 0.
+const BOWTIE: [[f64; 3]; 5] = [
+    [0.0, 0.0, 0.0],
+    [1.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0],
+    [-1.0, 0.0, 0.0],
+    [-1.0, -1.0, 0.0],
+];
+const BOWTIE_F: [&[i64]; 2] = [&[0, 1, 2], &[0, 3, 4]];
 
 fn codes(c: &mesh_io::Cleaned) -> Vec<(&'static str, usize)> {
     c.findings.iter().map(|f| (f.code, f.count)).collect()
@@ -298,14 +316,7 @@ fn count(c: &mesh_io::Cleaned, code: &str) -> usize {
 
 #[test]
 fn non_manifold_edge_and_vertex_are_named() {
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.5, 1.0, 0.0],
-        [0.5, -1.0, 0.0],
-        [0.5, 0.0, 1.0],
-    ];
-    let e = clean(&raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]), &STRICT).unwrap_err();
+    let e = clean(&raw(&FAN3, &FAN3_F), &STRICT).unwrap_err();
     match &e {
         MeshError::NonManifoldEdge {
             a: 0,
@@ -317,14 +328,7 @@ fn non_manifold_edge_and_vertex_are_named() {
         other => panic!("{other:?}"),
     }
     assert!(e.to_string().contains("line 102"), "{e}");
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [-1.0, -1.0, 0.0],
-    ];
-    let e = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &STRICT).unwrap_err();
+    let e = clean(&raw(&BOWTIE, &BOWTIE_F), &STRICT).unwrap_err();
     assert!(matches!(e, MeshError::NonManifoldVertex { vertex: 0, .. }), "{e:?}");
     assert!(e.to_string().contains("line 1"), "{e}");
 }
@@ -334,18 +338,7 @@ fn non_manifold_edges_and_vertices_are_split() {
     // Three faces on edge (0, 1): faces 0 and 1 (opposite directions) stay
     // neighbours, face 2 keeps the edge as its own boundary, with its own
     // copies of vertices 0 and 1.
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [0.5, 1.0, 0.0],
-        [0.5, -1.0, 0.0],
-        [0.5, 0.0, 1.0],
-    ];
-    let c = clean(
-        &raw(&p, &[&[0, 1, 2], &[1, 0, 3], &[0, 1, 4]]),
-        &CleanOptions::default(),
-    )
-    .unwrap();
+    let c = clean(&raw(&FAN3, &FAN3_F), &CleanOptions::default()).unwrap();
     assert_eq!(c.faces, vec![[0, 1, 2], [1, 0, 3], [5, 6, 4]]);
     assert_eq!(c.input_vertex, vec![0, 1, 2, 3, 4, 0, 1]);
     assert_eq!(c.mesh.n_components(), 2);
@@ -356,14 +349,7 @@ fn non_manifold_edges_and_vertices_are_split() {
     let f = c.findings.iter().find(|f| f.code == "non-manifold-edges").unwrap();
     assert!(f.examples[0].contains("edge (0, 1) is shared by 3 faces") && f.examples[0].contains("line 102"));
     // A bowtie: two triangles that share only vertex 0 become two components.
-    let p = [
-        [0.0, 0.0, 0.0],
-        [1.0, 0.0, 0.0],
-        [1.0, 1.0, 0.0],
-        [-1.0, 0.0, 0.0],
-        [-1.0, -1.0, 0.0],
-    ];
-    let c = clean(&raw(&p, &[&[0, 1, 2], &[0, 3, 4]]), &CleanOptions::default()).unwrap();
+    let c = clean(&raw(&BOWTIE, &BOWTIE_F), &CleanOptions::default()).unwrap();
     assert_eq!(c.faces, vec![[0, 1, 2], [5, 3, 4]]);
     assert_eq!(c.mesh.n_components(), 2);
     let f = c.findings.iter().find(|f| f.code == "non-manifold-vertices").unwrap();

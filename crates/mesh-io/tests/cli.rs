@@ -26,6 +26,20 @@ fn import(input: &Path, output: &Path, extra: &[&str]) -> (i32, String) {
     )
 }
 
+/// `mesh-io repair-map --mesh MESH FLAG JSON` (FLAG: `--output` or `-o`),
+/// which must succeed; the JSON it wrote.
+fn repair_map(mesh: &Path, json: &Path, flag: &str) -> serde_json::Value {
+    let st = Command::new(env!("CARGO_BIN_EXE_mesh-io"))
+        .args(["repair-map", "--mesh"])
+        .arg(mesh)
+        .arg(flag)
+        .arg(json)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    serde_json::from_slice(&std::fs::read(json).unwrap()).unwrap()
+}
+
 #[test]
 fn import_writes_a_deterministic_mesh_artifact() {
     let dir = tempfile::tempdir().unwrap();
@@ -143,16 +157,7 @@ fn dirty_input_is_repaired_by_default_and_the_repair_map_names_the_copies() {
         assert_eq!(code, 0, "{rel}: {err}");
         assert!(err.contains(line), "{rel}: {err}");
         let m = read_artifact::<mesh::Mesh>(&out).unwrap().payload;
-        let json = dir.path().join("repair.json");
-        let st = Command::new(env!("CARGO_BIN_EXE_mesh-io"))
-            .args(["repair-map", "--mesh"])
-            .arg(&out)
-            .arg("--output")
-            .arg(&json)
-            .status()
-            .unwrap();
-        assert!(st.success());
-        let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+        let j = repair_map(&out, &dir.path().join("repair.json"), "--output");
         assert_eq!(j["identity"], false, "{rel}");
         // The OBJ lists the input's vertices, then one line per split copy, which
         // names the input vertex it was split from.
@@ -175,16 +180,7 @@ fn dirty_input_is_repaired_by_default_and_the_repair_map_names_the_copies() {
     // A clean mesh: the identity.
     let out = dir.path().join("t.art");
     assert_eq!(import(&fixture("torus.obj"), &out, &[]).0, 0);
-    let json = dir.path().join("t.json");
-    let st = Command::new(env!("CARGO_BIN_EXE_mesh-io"))
-        .args(["repair-map", "--mesh"])
-        .arg(&out)
-        .arg("-o")
-        .arg(&json)
-        .status()
-        .unwrap();
-    assert!(st.success());
-    let j: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let j = repair_map(&out, &dir.path().join("t.json"), "-o");
     assert_eq!(j["identity"], true);
     assert_eq!(j["vertices"].as_array().unwrap().len(), 288);
 }

@@ -1,7 +1,7 @@
 //! The whole pipeline as library calls, for the end-to-end tests.
 #![allow(clippy::unwrap_used, dead_code)] // test helpers: panics are failures
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use discrete_geometry::Geometry;
 use incflat_mesh::VertexData;
@@ -56,4 +56,12 @@ pub(crate) fn pipeline(
     )
     .unwrap();
     (p, moll, zero_area)
+}
+
+/// Writes a generated mesh as `name.obj` to the tests' scratch directory (the
+/// pipeline starts from a file, as a user's does) and returns its path.
+pub(crate) fn write_generated(mesh: &incflat_testkit::Mesh, name: &str) -> PathBuf {
+    let path = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("{name}.obj"));
+    std::fs::write(&path, incflat_testkit::to_obj(mesh, name)).unwrap();
+    path
 }
