@@ -62,10 +62,33 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
     let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     let cone_art = run.input::<Cones>(files.cones, "cones")?;
     let field_art = run.input::<Field>(files.field, "field")?;
-    let field = discrete_geometry::seams::from_field(&loaded.mesh, &field_art.payload)
-        .map_err(|e| StageError::input(anyhow::anyhow!(e)).context(format!("loading `{}`", files.field.display())))?;
-    let cones = mesh_io::stage::cone_list(&cone_art.payload);
-    let phi = VertexData::from_vec(cone_art.payload.phi.clone());
+    let payload = compute(
+        &mut run,
+        &loaded,
+        &cone_art.payload,
+        &field_art.payload,
+        &field_art.provenance.producer,
+        cfg,
+    )?;
+    run.write(files.output, cfg, &payload)
+}
+
+/// The PARM payload of a loaded mesh, a CONE payload and the XFLD payload of
+/// those cones (made by `field_producer`: a failure on a field of ours is our
+/// bug) under `cfg`; diagnostics go into `run`, the summary to stderr. What
+/// [`run`] writes, without files (the `incflat` facade calls it in memory).
+pub fn compute(
+    run: &mut Run,
+    loaded: &mesh_io::LoadedMesh,
+    cones: &incflat_artifact::cones::v1::Cones,
+    field: &incflat_artifact::field::v1::Field,
+    field_producer: &str,
+    cfg: &ArapConfig,
+) -> Result<incflat_artifact::param::v1::Param, StageError> {
+    let field = discrete_geometry::seams::from_field(&loaded.mesh, field)
+        .map_err(|e| StageError::input(anyhow::anyhow!(e)).context("loading the XFLD artifact"))?;
+    let phi = VertexData::from_vec(cones.phi.clone());
+    let cones = mesh_io::stage::cone_list(cones);
     let seams = Seams {
         seams: &field.seams,
         k: &field.k,
@@ -73,7 +96,7 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
         cones: &cones,
     };
     let p = parametrize_with_phi(&loaded.mesh, &loaded.positions, seams, &field.theta, Some(&phi), cfg)
-        .map_err(|e| blame_producer(e.into(), "XFLD", &field_art.provenance.producer, &["cross-field"]))?;
+        .map_err(|e| blame_producer(e.into(), "XFLD", field_producer, &["cross-field"]))?;
     if let Some(u) = p.result.unfolding {
         let line = format!(
             "unfolding: {} folded cones -> {} in {} rounds ({} kept)",
@@ -83,7 +106,6 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
         run.diagnose(line);
     }
     let payload = crate::artifact::to_payload(&p, cfg.init);
-    run.write(files.output, cfg, &payload)?;
     let m = &p.metrics;
     note(&format!(
         "arap-global: {} iterations ({}, within 1% of the final energy after {}), energy {:.6e}; distortion mean {:.4}, area-weighted {:.4}, max {:.3}, \
@@ -104,7 +126,7 @@ pub fn run(files: &Files<'_>, cfg: &ArapConfig) -> Result<(), StageError> {
         m.n_seam_edges,
         m.max_seam_residual
     ));
-    Ok(())
+    Ok(payload)
 }
 
 #[cfg(test)]

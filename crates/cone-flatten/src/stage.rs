@@ -53,6 +53,21 @@ pub fn run(files: &Files<'_>, cfg: &FlattenConfig) -> Result<(), StageError> {
     let mut run = Run::new("cone-flatten", env!("CARGO_PKG_VERSION"));
     let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     run.input::<Geometry>(files.geometry, "geometry")?;
+    let (payload, stats) = compute(&loaded, cfg)?;
+    run.write(files.output, cfg, &payload)?;
+    if let Some(path) = files.stats {
+        incflat_stage::write_json(path, &stats)?;
+    }
+    Ok(())
+}
+
+/// The CAND payload of a loaded mesh under `cfg`, and the stats (per-solve
+/// times and totals, the `--stats` file); prints the summary. What [`run`]
+/// writes, without files (the `incflat` facade calls it in memory).
+pub fn compute(
+    loaded: &mesh_io::LoadedMesh,
+    cfg: &FlattenConfig,
+) -> Result<(dto::Candidates, serde_json::Value), StageError> {
     let t = Instant::now();
     let mut spinner = Spinner::new();
     let out = flatten_with_progress(&loaded.mesh, &loaded.positions, cfg, &mut |s| {
@@ -67,24 +82,20 @@ pub fn run(files: &Files<'_>, cfg: &FlattenConfig) -> Result<(), StageError> {
     let out = out?;
     let seconds = t.elapsed().as_secs_f64();
     let payload = crate::artifact::to_payload(&out);
-    run.write(files.output, cfg, &payload)?;
-    if let Some(path) = files.stats {
-        let stats = serde_json::json!({
-            "seconds": seconds,
-            "solves": out.history.len(),
-            "step_seconds": out.history.iter().map(|s| s.seconds).collect::<Vec<_>>(),
-            "steps": out.history.iter().map(|s| serde_json::json!({
-                "component": s.component, "eps": s.eps, "new": s.n_new, "forced": s.n_forced,
-                "flattened": s.n_flattened, "seconds": s.seconds, "refactored": s.refactored,
-                "bordered": s.bordered, "refinement_steps": s.refinement_steps,
-                "t_factor": s.t_factor, "t_update": s.t_update, "t_solve": s.t_solve,
-            })).collect::<Vec<_>>(),
-            "config": cfg,
-        });
-        incflat_stage::write_json(path, &stats)?;
-    }
+    let stats = serde_json::json!({
+        "seconds": seconds,
+        "solves": out.history.len(),
+        "step_seconds": out.history.iter().map(|s| s.seconds).collect::<Vec<_>>(),
+        "steps": out.history.iter().map(|s| serde_json::json!({
+            "component": s.component, "eps": s.eps, "new": s.n_new, "forced": s.n_forced,
+            "flattened": s.n_flattened, "seconds": s.seconds, "refactored": s.refactored,
+            "bordered": s.bordered, "refinement_steps": s.refinement_steps,
+            "t_factor": s.t_factor, "t_update": s.t_update, "t_solve": s.t_solve,
+        })).collect::<Vec<_>>(),
+        "config": cfg,
+    });
     note(&summary(&payload, seconds));
-    Ok(())
+    Ok((payload, stats))
 }
 
 fn summary(p: &dto::Candidates, seconds: f64) -> String {

@@ -62,40 +62,73 @@ pub fn run(files: &Files<'_>, source: Source<'_>, cfg: &RoundConfig) -> Result<(
     let mut run = Run::new("cone-round", env!("CARGO_PKG_VERSION"));
     let (mesh_art, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     let geom_art = run.input::<Geometry>(files.geometry, "geometry")?;
-    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, &geom_art.payload)
-        .map_err(|e| StageError::of(e, format!("loading `{}`", files.geometry.display())))?;
-    let (origin, rounded): (String, RoundedCones) = match source {
+    let cand;
+    let bytes;
+    let input = match source {
         Source::Candidates(path) => {
-            let cand = run.input::<Candidates>(path, "candidates")?;
-            if cand.payload.phi.len() != loaded.mesh.n_vertices() {
+            cand = run.input::<Candidates>(path, "candidates")?;
+            ConeInput::Candidates(&cand.payload)
+        }
+        Source::File(path) => {
+            bytes = incflat_stage::read_file(path)?;
+            run.file_input("cones", path, incflat_artifact::sha256(&bytes));
+            ConeInput::File { path, bytes: &bytes }
+        }
+    };
+    let payload = compute(&mut run, &mesh_art.payload, &loaded, &geom_art.payload, input, cfg)?;
+    run.write(files.output, cfg, &payload)
+}
+
+/// Where the cones of [`compute`] come from, in memory.
+pub enum ConeInput<'a> {
+    /// A CAND payload (greedy rounding and relocation).
+    Candidates(&'a incflat_artifact::candidates::v1::Candidates),
+    /// The bytes of a cone file of another method; its name tells the format.
+    File {
+        /// The file's path (its name tells the format; messages show it).
+        path: &'a Path,
+        /// Its content.
+        bytes: &'a [u8],
+    },
+}
+
+/// The CONE payload of `input` on a loaded mesh (`mesh` is its MESH payload,
+/// `geometry` its GEOM payload): rounding or import, then the loop
+/// holonomies; diagnostics go into `run`, the summary to stderr. What [`run`]
+/// writes, without files (the `incflat` facade calls it in memory).
+pub fn compute(
+    run: &mut Run,
+    mesh: &incflat_artifact::mesh::Mesh,
+    loaded: &mesh_io::LoadedMesh,
+    geometry: &incflat_artifact::geometry::v1::Geometry,
+    input: ConeInput<'_>,
+    cfg: &RoundConfig,
+) -> Result<incflat_artifact::cones::v1::Cones, StageError> {
+    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, geometry)
+        .map_err(|e| StageError::of(e, "loading the GEOM artifact"))?;
+    let (origin, rounded): (String, RoundedCones) = match input {
+        ConeInput::Candidates(cand) => {
+            if cand.phi.len() != loaded.mesh.n_vertices() {
                 return Err(StageError::input(anyhow::anyhow!(
                     "the CAND artifact's phi does not match the mesh"
                 )));
             }
-            let ids: Vec<VertexId> = cand.payload.candidates.iter().map(|c| VertexId(c.vertex)).collect();
-            let phi0 = VertexData::from_vec(cand.payload.phi.clone());
+            let ids: Vec<VertexId> = cand.candidates.iter().map(|c| VertexId(c.vertex)).collect();
+            let phi0 = VertexData::from_vec(cand.phi.clone());
             (
                 "rounding".into(),
                 round_candidates(&loaded.mesh, &loaded.positions, &ids, &phi0, cfg)?,
             )
         }
-        Source::File(path) => {
+        ConeInput::File { path, bytes } => {
             let kind = detect_source(&incflat_stage::base_name(path)).ok_or_else(|| {
                 StageError::input(anyhow::anyhow!(
                     "cannot tell the format of `{}`: use *.json, *_Th_hat, *.sings or *.rawfield",
                     path.display()
                 ))
             })?;
-            let bytes = incflat_stage::read_file(path)?;
-            run.file_input("cones", path, incflat_artifact::sha256(&bytes));
-            let imported = import_cones(
-                &bytes,
-                kind,
-                &loaded.mesh,
-                &loaded.positions,
-                &mesh_art.payload.vertex_of_input,
-            )
-            .map_err(|e| StageError::of(e, format!("importing `{}`", path.display())))?;
+            let imported = import_cones(bytes, kind, &loaded.mesh, &loaded.positions, &mesh.vertex_of_input)
+                .map_err(|e| StageError::of(e, format!("importing `{}`", path.display())))?;
             for n in &imported.notes {
                 note(&format!("cone-round import: {n}"));
             }
@@ -109,9 +142,8 @@ pub fn run(files: &Files<'_>, source: Source<'_>, cfg: &RoundConfig) -> Result<(
         run.diagnose(d);
     }
     let payload = crate::artifact::to_payload(&origin, &rounded, &loops);
-    run.write(files.output, cfg, &payload)?;
     note(&summary(&origin, &payload));
-    Ok(())
+    Ok(payload)
 }
 
 /// The provenance diagnostics: the holonomy metric, and per component the
@@ -194,16 +226,28 @@ pub fn collapse(
     let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     let geom_art = run.input::<Geometry>(files.geometry, "geometry")?;
     let cone_art = run.input::<Cones>(cones, "cones")?;
-    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, &geom_art.payload)
-        .map_err(|e| StageError::of(e, format!("loading `{}`", files.geometry.display())))?;
+    let payload = compute_collapse(&mut run, &loaded, &geom_art.payload, &cone_art.payload, distance, cfg)
+        .map_err(|e| e.context(format!("collapsing the cones of `{}`", cones.display())))?;
+    run.write(files.output, cfg, &payload)
+}
+
+/// The CONE payload of [`collapse`] on a loaded mesh, from its GEOM payload
+/// and the CONE payload `input`; diagnostics go into `run`. Without files
+/// (the `incflat` facade calls it in memory).
+pub fn compute_collapse(
+    run: &mut Run,
+    loaded: &mesh_io::LoadedMesh,
+    geometry: &incflat_artifact::geometry::v1::Geometry,
+    input: &incflat_artifact::cones::v1::Cones,
+    distance: CollapseDistance,
+    cfg: &RoundConfig,
+) -> Result<incflat_artifact::cones::v1::Cones, StageError> {
+    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, geometry)
+        .map_err(|e| StageError::of(e, "loading the GEOM artifact"))?;
     let geom = discrete_geometry::Geometry::mollified(&loaded.mesh, &loaded.positions)?;
-    let input = &cone_art.payload;
     let list = mesh_io::stage::cone_list(input);
     if let Some(&(v, _)) = list.iter().find(|c| c.0.index() >= loaded.mesh.n_vertices()) {
-        return Err(StageError::input(anyhow::anyhow!(
-            "`{}`: cone vertex {v} is out of range",
-            cones.display()
-        )));
+        return Err(StageError::input(anyhow::anyhow!("cone vertex {v} is out of range")));
     }
     let lengths = geom.edge_lengths().as_slice();
     let curvature = geom.vertex_curvatures().as_slice();
@@ -265,9 +309,8 @@ pub fn collapse(
         p.rounding = input.rounding.clone();
         p
     };
-    run.write(files.output, cfg, &payload)?;
     note(&summary(&payload.origin, &payload));
-    Ok(())
+    Ok(payload)
 }
 
 /// `cone-round export`: a CONE artifact's cones as our JSON cone file (input-file vertex indices).

@@ -53,12 +53,30 @@ pub fn run(files: &Files<'_>) -> Result<(), StageError> {
     let (_, loaded) = mesh_io::read_mesh(&mut run, files.mesh)?;
     let geom_art = run.input::<Geometry>(files.geometry, "geometry")?;
     let cone_art = run.input::<Cones>(files.cones, "cones")?;
-    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, &geom_art.payload)
-        .map_err(|e| StageError::of(e, format!("loading `{}`", files.geometry.display())))?;
-    let cones = mesh_io::stage::cone_list(&cone_art.payload);
-    let loop_k: Vec<i32> = cone_art.payload.loops.iter().map(|l| l.k).collect();
-    let producer = cone_art.provenance.producer.clone();
-    let blame = |e: StageError| blame_producer(e, "CONE", &producer, &["cone-round"]);
+    let payload = compute(
+        &loaded,
+        &geom_art.payload,
+        &cone_art.payload,
+        &cone_art.provenance.producer,
+    )?;
+    run.write(files.output, &NoConfig {}, &payload)
+}
+
+/// The XFLD payload of a loaded mesh, its GEOM payload and a CONE payload
+/// (made by `cone_producer`: a failure on cones of ours is our bug); prints
+/// the summary. What [`run`] writes, without files (the `incflat` facade
+/// calls it in memory).
+pub fn compute(
+    loaded: &mesh_io::LoadedMesh,
+    geometry: &incflat_artifact::geometry::v1::Geometry,
+    cones: &incflat_artifact::cones::v1::Cones,
+    cone_producer: &str,
+) -> Result<incflat_artifact::field::v1::Field, StageError> {
+    let stored = discrete_geometry::artifact::from_payload(&loaded.mesh, geometry)
+        .map_err(|e| StageError::of(e, "loading the GEOM artifact"))?;
+    let loop_k: Vec<i32> = cones.loops.iter().map(|l| l.k).collect();
+    let cones = mesh_io::stage::cone_list(cones);
+    let blame = |e: StageError| blame_producer(e, "CONE", cone_producer, &["cone-round"]);
     let seams = seam_rotations(&loaded.mesh, &stored.tree_cotree, &stored.generators, &cones, &loop_k)
         .map_err(|e| blame(e.into()))?;
     let cone_vertices: Vec<VertexId> = cones.iter().map(|c| c.0).collect();
@@ -74,7 +92,6 @@ pub fn run(files: &Files<'_>) -> Result<(), StageError> {
     )
     .map_err(|e| blame(e.into()))?;
     let payload = crate::artifact::to_payload(&loaded.mesh, &seams, &chains, &field);
-    run.write(files.output, &NoConfig {}, &payload)?;
     note(&format!(
         "cross-field: {} seam edges in {} chains, cross-field energy {:.6e} ({:.3e} per edge)",
         payload.seam_edges.len(),
@@ -82,7 +99,7 @@ pub fn run(files: &Files<'_>) -> Result<(), StageError> {
         payload.energy,
         payload.energy / loaded.mesh.n_edges().max(1) as f64
     ));
-    Ok(())
+    Ok(payload)
 }
 
 #[cfg(test)]

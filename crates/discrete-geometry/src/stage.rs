@@ -76,6 +76,17 @@ impl Failing for OrderingError {
 pub fn run(mesh: &Path, output: &Path) -> Result<(), StageError> {
     let mut run = Run::new("discrete-geometry", env!("CARGO_PKG_VERSION"));
     let (_, loaded) = mesh_io::read_mesh(&mut run, mesh)?;
+    let payload = compute(&mut run, &loaded)?;
+    run.write(output, &NoConfig {}, &payload)
+}
+
+/// The GEOM payload of a loaded mesh, its checks, diagnostics (into `run`)
+/// and summary: what [`run`] writes, without files (the `incflat` facade
+/// calls it in memory).
+pub fn compute(
+    run: &mut Run,
+    loaded: &mesh_io::LoadedMesh,
+) -> Result<incflat_artifact::geometry::Geometry, StageError> {
     let (payload, gens) = artifact::compute(&loaded.mesh, &loaded.positions)?;
 
     // Every stage uses the mollified metric; say when it differs from the
@@ -108,7 +119,6 @@ pub fn run(mesh: &Path, output: &Path) -> Result<(), StageError> {
             ));
         }
     }
-    run.write(output, &NoConfig {}, &payload)?;
     note(&summary(&payload, &loaded.mesh));
     if moll.epsilon > 0.0 {
         note(&format!(
@@ -117,7 +127,7 @@ pub fn run(mesh: &Path, output: &Path) -> Result<(), StageError> {
             moll.faces, moll.delta, moll.epsilon
         ));
     }
-    Ok(())
+    Ok(payload)
 }
 
 fn summary(g: &incflat_artifact::geometry::Geometry, mesh: &incflat_mesh::ManifoldMesh) -> String {

@@ -216,10 +216,36 @@ fn report_error(message: &str) {
     eprintln!("error: {message}");
 }
 
-/// Prints a progress or summary line on stderr (stdout is kept for machine output).
+/// Prints a progress or summary line on stderr (stdout is kept for machine
+/// output), unless the calling thread is inside [`quietly`].
 #[allow(clippy::print_stderr)]
 pub fn note(line: &str) {
-    eprintln!("{line}");
+    if !QUIET.with(std::cell::Cell::get) {
+        eprintln!("{line}");
+    }
+}
+
+thread_local! {
+    static QUIET: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Runs `f` with [`note`] and the [`Spinner`] silenced on this thread when
+/// `quiet` is true (a library call, such as the `incflat` facade's, prints
+/// nothing unless asked); the previous state is restored afterwards.
+pub fn quietly<T>(quiet: bool, f: impl FnOnce() -> T) -> T {
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            QUIET.with(|q| q.set(self.0));
+        }
+    }
+    let _restore = Restore(QUIET.with(|q| q.replace(quiet)));
+    f()
+}
+
+/// Whether this thread is inside [`quietly`]`(true, ..)`.
+pub fn is_quiet() -> bool {
+    QUIET.with(std::cell::Cell::get)
 }
 
 /// Loads a TOML config file, or the defaults when no path is given. Unknown keys

@@ -4,7 +4,8 @@ use std::io::IsTerminal;
 use std::time::Instant;
 
 /// A spinner on stderr that appears once a run has taken a second, and only
-/// when stderr is a terminal (silent in pipelines, make logs and CI).
+/// when stderr is a terminal (silent in pipelines, make logs and CI, and
+/// inside [`crate::quietly`]).
 pub struct Spinner {
     start: Instant,
     bar: Option<indicatif::ProgressBar>,
@@ -17,7 +18,7 @@ impl Spinner {
         Self {
             start: Instant::now(),
             bar: None,
-            enabled: std::io::stderr().is_terminal(),
+            enabled: std::io::stderr().is_terminal() && !crate::is_quiet(),
         }
     }
 

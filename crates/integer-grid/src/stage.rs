@@ -56,10 +56,43 @@ pub fn run(files: &Files<'_>, density: Density, cfg: &GridConfig) -> Result<(), 
     let cone_art = run.input::<Cones>(files.cones, "cones")?;
     let field_art = run.input::<Field>(files.field, "field")?;
     let param_art = run.input::<Param>(files.param, "param")?;
-    let field = discrete_geometry::seams::from_field(&loaded.mesh, &field_art.payload)
-        .map_err(|e| StageError::input(anyhow::anyhow!(e)).context(format!("loading `{}`", files.field.display())))?;
-    let cones = mesh_io::stage::cone_list(&cone_art.payload);
-    let param = &param_art.payload;
+    let inputs = GridInputs {
+        cones: &cone_art.payload,
+        field: &field_art.payload,
+        field_producer: &field_art.provenance.producer,
+        param: &param_art.payload,
+    };
+    let payload = compute(&mut run, &loaded, &inputs, density, cfg)?;
+    let config = serde_json::json!({ "density": density_json(density), "config": cfg });
+    run.write(files.output, &config, &payload)
+}
+
+/// The payloads [`compute`] reads besides the mesh.
+pub struct GridInputs<'a> {
+    /// The CONE payload (after `cone-round collapse`).
+    pub cones: &'a incflat_artifact::cones::v1::Cones,
+    /// The XFLD payload of those cones.
+    pub field: &'a incflat_artifact::field::v1::Field,
+    /// The stage that made the XFLD payload (a failure on a field of ours is our bug).
+    pub field_producer: &'a str,
+    /// The PARM payload of that field (the seamless map).
+    pub param: &'a incflat_artifact::param::v1::Param,
+}
+
+/// The GRID payload of a loaded mesh and its seamless map at `density`;
+/// diagnostics go into `run`, the summary to stderr. What [`run`] writes,
+/// without files (the `incflat` facade calls it in memory).
+pub fn compute(
+    run: &mut Run,
+    loaded: &mesh_io::LoadedMesh,
+    arts: &GridInputs<'_>,
+    density: Density,
+    cfg: &GridConfig,
+) -> Result<incflat_artifact::grid::v1::Grid, StageError> {
+    let field = discrete_geometry::seams::from_field(&loaded.mesh, arts.field)
+        .map_err(|e| StageError::input(anyhow::anyhow!(e)).context("loading the XFLD artifact"))?;
+    let cones = mesh_io::stage::cone_list(arts.cones);
+    let param = arts.param;
     let uv: Vec<c64> = param.uvs.iter().map(|t| c64::new(t[0], t[1])).collect();
     let inputs = Inputs {
         mesh: &loaded.mesh,
@@ -74,7 +107,7 @@ pub fn run(files: &Files<'_>, density: Density, cfg: &GridConfig) -> Result<(), 
     };
     let ours = ["cross-field", "arap-global", "cone-round"];
     let g = integer_grid(&inputs, density, cfg)
-        .map_err(|e| blame_producer(e.into(), "XFLD", &field_art.provenance.producer, &ours))?;
+        .map_err(|e| blame_producer(e.into(), "XFLD", arts.field_producer, &ours))?;
     if param
         .corner_uv
         .iter()
@@ -90,8 +123,6 @@ pub fn run(files: &Files<'_>, density: Density, cfg: &GridConfig) -> Result<(), 
         run.diagnose(format!("warning: {w}"));
     }
     let payload = crate::artifact::to_payload(&g, param.metrics.mean_distortion);
-    let config = serde_json::json!({ "density": density_json(density), "config": cfg });
-    run.write(files.output, &config, &payload)?;
     let m = &g.metrics;
     note(&format!(
         "integer-grid: {:.0} quads ({:.0} requested, {} attempt{}), scale {:.4}; {} cones, {} chains integral \
@@ -113,7 +144,7 @@ pub fn run(files: &Files<'_>, density: Density, cfg: &GridConfig) -> Result<(), 
         g.refined.iterations,
         g.refined.repair_rounds,
     ));
-    Ok(())
+    Ok(payload)
 }
 
 fn density_json(d: Density) -> serde_json::Value {

@@ -49,13 +49,59 @@ pub fn to_artifact(c: &Cleaned, source: dto::Source) -> dto::Mesh {
 /// (`file_name` is recorded as the source's base name; never pass a path).
 /// This is what `mesh-io import` writes.
 pub fn import(read: &ReadFile, file_name: &str, opts: &CleanOptions) -> Result<(Cleaned, dto::Mesh), MeshError> {
-    let cleaned = clean(&read.raw, opts)?;
+    import_raw(&read.raw, read.format.name(), read.digest, file_name, opts)
+}
+
+/// [`import`] of a mesh given as arrays (vertex positions and triangles,
+/// 0-based), as a library caller has it: the same validation and cleaning,
+/// with errors naming `input vertex i` and `input face i`. The source's
+/// format is `arrays` and its digest the SHA-256 of [`arrays_bytes`].
+pub fn import_arrays(
+    positions: &[[f64; 3]],
+    triangles: &[[i64; 3]],
+    name: &str,
+    opts: &CleanOptions,
+) -> Result<(Cleaned, dto::Mesh), MeshError> {
+    let raw = crate::RawMesh {
+        positions: positions.to_vec(),
+        vertex_lines: vec![0; positions.len()],
+        polygons: triangles.iter().map(|t| t.to_vec()).collect(),
+        polygon_lines: vec![0; triangles.len()],
+    };
+    let digest = incflat_artifact::sha256(&arrays_bytes(positions, triangles));
+    import_raw(&raw, "arrays", digest, name, opts)
+}
+
+/// The bytes whose SHA-256 identifies an [`import_arrays`] input: the vertex
+/// and triangle counts as little-endian `u64`, then the coordinates as
+/// little-endian `f64` and the indices as little-endian `i64`, row by row.
+pub fn arrays_bytes(positions: &[[f64; 3]], triangles: &[[i64; 3]]) -> Vec<u8> {
+    let mut b = Vec::with_capacity(16 + 24 * (positions.len() + triangles.len()));
+    b.extend_from_slice(&(positions.len() as u64).to_le_bytes());
+    b.extend_from_slice(&(triangles.len() as u64).to_le_bytes());
+    for x in positions.iter().flatten() {
+        b.extend_from_slice(&x.to_le_bytes());
+    }
+    for i in triangles.iter().flatten() {
+        b.extend_from_slice(&i.to_le_bytes());
+    }
+    b
+}
+
+fn import_raw(
+    raw: &crate::RawMesh,
+    format: &str,
+    digest: [u8; 32],
+    file_name: &str,
+    opts: &CleanOptions,
+) -> Result<(Cleaned, dto::Mesh), MeshError> {
+    let cleaned = clean(raw, opts)?;
     let source = dto::Source {
         file_name: file_name.into(),
-        format: read.format.name().into(),
-        digest: read.digest,
-        n_input_vertices: read.raw.positions.len() as u64,
-        n_input_polygons: read.raw.polygons.len() as u64,
+        format: format.into(),
+        digest,
+        n_input_vertices: raw.positions.len() as u64,
+        n_input_polygons: raw.polygons.len() as u64,
     };
     let payload = to_artifact(&cleaned, source);
     Ok((cleaned, payload))

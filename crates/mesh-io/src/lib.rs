@@ -19,6 +19,6 @@ pub mod write_obj;
 mod zip;
 
 pub use clean::{clean, CleanOptions, Cleaned, Finding, MeshError};
-pub use convert::{from_artifact, import, to_artifact, LoadError, LoadedMesh};
+pub use convert::{arrays_bytes, from_artifact, import, import_arrays, to_artifact, LoadError, LoadedMesh};
 pub use raw::{InputFormat, RawMesh, ReadError};
 pub use stage::read_mesh;

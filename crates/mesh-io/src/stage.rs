@@ -120,28 +120,12 @@ pub fn export_files(mesh: &Path, uvs: Uvs<'_>, obj: Option<&Path>, glb: Option<&
     let (path, uv, corner_uv, header) = match uvs {
         Uvs::Param(path) => {
             let p = run.input::<Param>(path, "param")?.payload;
-            let mt = &p.metrics;
-            let header = format!(
-                "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
-                 mean distortion {:.6}, {} flipped",
-                m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
-            );
+            let header = param_header(m, &p);
             (path, p.uvs, p.corner_uv, header)
         }
         Uvs::Grid(path) => {
             let g = run.input::<Grid>(path, "grid")?.payload;
-            let mt = &g.metrics;
-            let header = format!(
-                "incflat integer-grid map of {} (UVs in grid units: one unit is one quad edge)\n{} cones, {} seam \
-                 chains with integer translations; {:.0} quads ({:.0} requested); mean distortion {:.6}, {} flipped",
-                m.source.file_name,
-                g.cones.len(),
-                g.transitions.len(),
-                g.achieved_quads,
-                g.requested_quads,
-                mt.mean_distortion,
-                mt.flipped
-            );
+            let header = grid_header(m, &g);
             (path, g.uvs, g.corner_uv, header)
         }
     };
@@ -153,6 +137,32 @@ pub fn export_files(mesh: &Path, uvs: Uvs<'_>, obj: Option<&Path>, glb: Option<&
         write_glb_file(path, m, &uv, &face_uvs)?;
     }
     Ok(())
+}
+
+/// The header comment of a seamless map's OBJ.
+pub fn param_header(m: &dto::Mesh, p: &Param) -> String {
+    let mt = &p.metrics;
+    format!(
+        "incflat seamless parametrization of {}\n{} cones, {} seam edges; ARAP ({} start, {} iterations): \
+         mean distortion {:.6}, {} flipped",
+        m.source.file_name, mt.n_cones, mt.n_seam_edges, p.init, p.iterations, mt.mean_distortion, mt.flipped
+    )
+}
+
+/// The header comment of an integer-grid map's OBJ.
+pub fn grid_header(m: &dto::Mesh, g: &Grid) -> String {
+    let mt = &g.metrics;
+    format!(
+        "incflat integer-grid map of {} (UVs in grid units: one unit is one quad edge)\n{} cones, {} seam \
+         chains with integer translations; {:.0} quads ({:.0} requested); mean distortion {:.6}, {} flipped",
+        m.source.file_name,
+        g.cones.len(),
+        g.transitions.len(),
+        g.achieved_quads,
+        g.requested_quads,
+        mt.mean_distortion,
+        mt.flipped
+    )
 }
 
 /// `mesh-io export-quads`: the QUAD artifact as an OBJ with integer `vt`
@@ -171,9 +181,18 @@ pub fn export_quads(
     }
     let art = incflat_artifact::read_artifact::<incflat_artifact::quads::Quads>(quads)
         .map_err(|e| StageError::of(e, format!("reading `{}`", quads.display())))?;
-    let q = &art.payload;
+    write_quads(&art.payload, obj, glb, map).map_err(|e| e.context(format!("`{}`", quads.display())))
+}
+
+/// The files of [`export_quads`] from a QUAD payload in memory.
+pub fn write_quads(
+    q: &incflat_artifact::quads::Quads,
+    obj: Option<&Path>,
+    glb: Option<&Path>,
+    map: Option<&Path>,
+) -> Result<(), StageError> {
     let n = q.positions.len();
-    let bad = |msg: String| StageError::input(anyhow::anyhow!(msg).context(format!("`{}`", quads.display())));
+    let bad = |msg: String| StageError::input(anyhow::anyhow!(msg));
     if q.sources.len() != n || q.quad_uv.len() != q.quads.len() {
         return Err(bad(format!(
             "{} sources for {n} vertices, {} UV quads for {} quads",

@@ -111,18 +111,24 @@ pub fn obj_of_mesh(
     face_uvs: &[[u32; 3]],
     header_comment: &str,
 ) -> (String, bool) {
+    let (positions, index, restored) = obj_vertices(m);
+    let faces: Vec<[u32; 3]> = m.faces.iter().map(|f| f.map(|v| index[v as usize])).collect();
+    (
+        obj_with_uvs(&positions, &faces, uvs, face_uvs, header_comment),
+        restored,
+    )
+}
+
+/// The `v` lines of [`obj_of_mesh`] and the `v` line (0-based) of every mesh
+/// vertex: the input file's vertex list where it can be restored (the third
+/// value is then true), the mesh's own vertices otherwise.
+pub fn obj_vertices(m: &incflat_artifact::mesh::Mesh) -> (Vec<[f64; 3]>, Vec<u32>, bool) {
     let restored = m
         .input_vertices()
         .filter(|(all, _)| all.iter().all(|q| q.iter().all(|x| x.is_finite())));
     match restored {
-        Some((all, index)) => {
-            let faces: Vec<[u32; 3]> = m.faces.iter().map(|f| f.map(|v| index[v as usize])).collect();
-            (obj_with_uvs(&all, &faces, uvs, face_uvs, header_comment), true)
-        }
-        None => (
-            obj_with_uvs(&m.positions, &m.faces, uvs, face_uvs, header_comment),
-            false,
-        ),
+        Some((all, index)) => (all, index, true),
+        None => (m.positions.clone(), (0..m.positions.len() as u32).collect(), false),
     }
 }
 

@@ -61,7 +61,19 @@ pub fn run(mesh: &Path, grid: &Path, output: &Path) -> Result<(), StageError> {
     let mut run = Run::new("quad-extract", env!("CARGO_PKG_VERSION"));
     let (mesh_art, loaded) = mesh_io::read_mesh(&mut run, mesh)?;
     let grid_art = run.input::<Grid>(grid, "grid")?;
-    let g = &grid_art.payload;
+    let payload = compute(&mesh_art.payload.source.file_name, &loaded, &grid_art.payload)
+        .map_err(|e| e.context(format!("extracting quads from `{}`", grid.display())))?;
+    run.write(output, &serde_json::json!({}), &payload)
+}
+
+/// The QUAD payload of a loaded mesh (`source_file`: its input file's name)
+/// and its GRID payload; prints the summary. What [`run`] writes, without
+/// files (the `incflat` facade calls it in memory).
+pub fn compute(
+    source_file: &str,
+    loaded: &mesh_io::LoadedMesh,
+    g: &incflat_artifact::grid::v1::Grid,
+) -> Result<dto::Quads, StageError> {
     if !(g.scale.is_finite() && g.scale > 0.0) {
         return Err(StageError::input(anyhow::anyhow!(
             "the GRID artifact's scale is {}, not a positive number",
@@ -75,10 +87,8 @@ pub fn run(mesh: &Path, grid: &Path, output: &Path) -> Result<(), StageError> {
         cones: &cones,
     };
     let edge_length = 1.0 / g.scale;
-    let q = extract(&loaded.mesh, &loaded.positions, &map, edge_length)
-        .map_err(|e| StageError::of(e, format!("extracting quads from `{}`", grid.display())))?;
-    let payload = to_payload(&q, &mesh_art.payload.source.file_name, edge_length, g.requested_quads);
-    run.write(output, &serde_json::json!({}), &payload)?;
+    let q = extract(&loaded.mesh, &loaded.positions, &map, edge_length).map_err(StageError::from)?;
+    let payload = to_payload(&q, source_file, edge_length, g.requested_quads);
     let (mean, p95) = mean_p95(&q.distortion);
     let mut val: Vec<u32> = q.irregular.iter().map(|i| i.valence).collect();
     val.sort_unstable();
@@ -96,7 +106,7 @@ pub fn run(mesh: &Path, grid: &Path, output: &Path) -> Result<(), StageError> {
         mean,
         p95
     ));
-    Ok(())
+    Ok(payload)
 }
 
 #[cfg(test)]
