@@ -5,10 +5,10 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use crate::{
-    annulus, bowtie, disk, double_torus, fixtures_dir, icosphere, moebius, nonmanifold_fan, quad_grid, single_triangle,
-    subdivided_cube, tetrahedron, to_obj, to_off, to_ply_ascii, torus, two_spheres, with_duplicate_face,
-    with_duplicate_positions, with_flipped_faces, with_nan_vertex, with_repeated_vertex_face, with_unreferenced_vertex,
-    with_zero_area_face, PolyMesh,
+    annulus, bowtie, disk, double_torus, fixtures_dir, genus2_blob, icosphere, moebius, nonmanifold_fan, quad_grid,
+    single_triangle, subdivided_cube, tetrahedron, to_obj, to_off, to_ply_ascii, torus, two_spheres,
+    with_duplicate_face, with_duplicate_positions, with_flipped_faces, with_nan_vertex, with_repeated_vertex_face,
+    with_unreferenced_vertex, with_zero_area_face, PolyMesh,
 };
 
 /// One committed fixture file with the mesh it contains and its expected properties.
@@ -151,6 +151,17 @@ pub fn all_fixtures() -> Vec<FixtureEntry> {
             "boundary of a thickened 5 x 3 unit-square slab with two square holes, unit length split in 2 (double_torus(2))",
             "genus 2 (chi = -2) with real geometry: curvature only at 8 convex corners (+pi/2) and 16 concave hole corners (-pi/2)",
             double_torus(2).to_poly(),
+            2,
+            0,
+            1,
+            -2,
+        ),
+        clean(
+            "genus2_blob",
+            "genus2_blob.obj",
+            "smooth asymmetric genus-2 blob: double_torus(1), 3 rounds of Loop subdivision, then rounded, one lobe grown, the other swollen, bent and twisted (genus2_blob())",
+            "genus 2 (chi = -2), smooth, curved everywhere and without symmetry: nonzero distortion, about 20 cones",
+            genus2_blob().to_poly(),
             2,
             0,
             1,

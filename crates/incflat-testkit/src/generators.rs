@@ -351,3 +351,109 @@ pub fn quad_grid(n: u32) -> PolyMesh {
     }
     PolyMesh { positions, polygons }
 }
+
+/// One round of Loop subdivision of a closed triangle mesh (every edge has two
+/// faces; panics otherwise), with Warren's weights so that only `+ - * /` are
+/// used and the result is bit-for-bit the same on every platform.
+///
+/// Every triangle splits into four (the corner triangles in the order of the
+/// face's corners, then the middle one, as in [`icosphere`]); the old vertices
+/// keep their indices and are moved to `(1 - n beta) p + beta * sum of the n
+/// neighbours`, `beta = 3 / (8 n)` (`3/16` for `n = 3`); the new vertex of edge
+/// `ab` with opposite vertices `c`, `d` is `3/8 (a + b) + 1/8 (c + d)`, indexed
+/// after the old ones in the order of the sorted edges `(min, max)`.
+/// `V' = V + E`, `F' = 4 F`, orientation and topology unchanged.
+pub fn loop_subdivide(m: &Mesh) -> Mesh {
+    // Edge (min, max) -> the two vertices opposite to it.
+    let mut opposite: BTreeMap<(u32, u32), Vec<u32>> = BTreeMap::new();
+    for f in &m.faces {
+        for i in 0..3 {
+            let (a, b, c) = (f[i], f[(i + 1) % 3], f[(i + 2) % 3]);
+            opposite.entry((a.min(b), a.max(b))).or_default().push(c);
+        }
+    }
+    let n_old = m.positions.len();
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n_old];
+    let mut edge_vertex: BTreeMap<(u32, u32), u32> = BTreeMap::new();
+    let mut positions = Vec::with_capacity(n_old + opposite.len());
+    positions.resize(n_old, [0.0; 3]);
+    for (&(a, b), opp) in &opposite {
+        assert!(
+            opp.len() == 2,
+            "loop_subdivide needs a closed manifold mesh: edge {a}-{b}"
+        );
+        neighbours[a as usize].push(b);
+        neighbours[b as usize].push(a);
+        let p = |v: u32| m.positions[v as usize];
+        let (pa, pb, pc, pd) = (p(a), p(b), p(opp[0]), p(opp[1]));
+        positions.push([0, 1, 2].map(|k| 0.375 * (pa[k] + pb[k]) + 0.125 * (pc[k] + pd[k])));
+        edge_vertex.insert((a, b), (positions.len() - 1) as u32);
+    }
+    for (v, nb) in neighbours.iter().enumerate() {
+        let n = nb.len() as f64;
+        let beta = if nb.len() == 3 { 3.0 / 16.0 } else { 3.0 / (8.0 * n) };
+        let mut sum = [0.0; 3];
+        for &w in nb {
+            for k in 0..3 {
+                sum[k] += m.positions[w as usize][k];
+            }
+        }
+        let p = m.positions[v];
+        positions[v] = [0, 1, 2].map(|k| (1.0 - n * beta) * p[k] + beta * sum[k]);
+    }
+    let mid = |a: u32, b: u32| edge_vertex[&(a.min(b), a.max(b))];
+    let mut faces = Vec::with_capacity(4 * m.faces.len());
+    for &[a, b, c] in &m.faces {
+        let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+        faces.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+    }
+    Mesh { positions, faces }
+}
+
+/// `1 / (1 + r^2 / s^2)^2`: a smooth bump of height 1 at `r = 0` and width `s`
+/// (rational, so platform independent).
+fn bump(r2: f64, s: f64) -> f64 {
+    let t = 1.0 + r2 / (s * s);
+    1.0 / (t * t)
+}
+
+/// A smooth, curved, asymmetric closed genus-2 surface ("blob"): the polycube
+/// [`double_torus`]`(1)` (48 vertices, 100 faces), three rounds of
+/// [`loop_subdivide`], then a smooth deformation of space:
+///
+/// 1. centre the slab (`x` in `[-2.5, 2.5]`, `y` in `[-1.5, 1.5]`) and thicken it
+///    (`z` in `[-0.65, 0.65]`);
+/// 2. round the outline: `x *= 1 - 0.2 (y / 1.5)^2`, `y *= 1 - 0.2 (x / 2.5)^2`;
+/// 3. the right lobe grows: `(x, y)` scaled about the right hole's centre `(1, 0)`
+///    by `1 + 0.45 b(r, 1.1)`, with `b(r, s) = 1 / (1 + r^2 / s^2)^2` a bump of
+///    height 1 and width `s`;
+/// 4. the left lobe swells: `z *= 1 + 0.9 b(|(x, y) - (-1.3, 0.4)|, 0.9)`;
+/// 5. bend and twist: `y += 0.08 x^2`, `z += 0.05 x^2 + 0.12 x y - 0.1 y^2`.
+///
+/// Every step has a positive Jacobian determinant over the slab's box (2: at
+/// least 0.48; 3: the radial map `r (1 + a b(r))` is increasing for `a < 8`; 4 and
+/// 5 move `z` only, by a positive factor or a shift), so the surface stays
+/// embedded (checked: no two non-adjacent triangles intersect). Coordinates are then rounded
+/// to multiples of `1e-6` (short OBJ lines). Only `+ - * /` and rounding are
+/// used, so the output is the same on every platform.
+///
+/// `V = 3198`, `F = 6400`, chi = -2, no boundary; the angle defect is nonzero at
+/// almost every vertex, the smallest triangle angle about 17.6 degrees.
+pub fn genus2_blob() -> Mesh {
+    let mut m = double_torus(1);
+    for _ in 0..3 {
+        m = loop_subdivide(&m);
+    }
+    for p in &mut m.positions {
+        let (mut x, mut y, mut z) = (p[0] - 2.5, p[1] - 1.5, 1.3 * (p[2] - 0.5));
+        (x, y) = (x * (1.0 - 0.2 * y * y / 2.25), y * (1.0 - 0.2 * x * x / 6.25));
+        let g = 1.0 + 0.45 * bump((x - 1.0) * (x - 1.0) + y * y, 1.1);
+        x = 1.0 + (x - 1.0) * g;
+        y *= g;
+        z *= 1.0 + 0.9 * bump((x + 1.3) * (x + 1.3) + (y - 0.4) * (y - 0.4), 0.9);
+        y += 0.08 * x * x;
+        z += 0.05 * x * x + 0.12 * x * y - 0.1 * y * y;
+        *p = [x, y, z].map(|c| (c * 1e6).round() / 1e6);
+    }
+    m
+}

@@ -30,8 +30,8 @@ pub use dirty::{
 };
 pub use fixtures::{all_fixtures, clean_fixtures, fixture_files, readme, FixtureEntry, FixtureInfo};
 pub use generators::{
-    annulus, disk, double_torus, icosphere, moebius, nonmanifold_fan, quad_grid, single_triangle, subdivided_cube,
-    tetrahedron, torus, two_spheres,
+    annulus, disk, double_torus, genus2_blob, icosphere, loop_subdivide, moebius, nonmanifold_fan, quad_grid,
+    single_triangle, subdivided_cube, tetrahedron, torus, two_spheres,
 };
 pub use stress::{
     cylinder, many_components, plate_with_holes, punched, ribbon, stress_cases, transformed, with_needles,

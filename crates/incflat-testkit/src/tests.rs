@@ -245,6 +245,94 @@ fn double_torus_counts_and_curvature() {
     }
 }
 
+/// Signed volume enclosed by a closed mesh (positive when it is oriented outward).
+fn signed_volume(m: &Mesh) -> f64 {
+    m.faces
+        .iter()
+        .map(|f| {
+            let p = |i: usize| m.positions[f[i] as usize];
+            dot(p(0), cross(p(1), p(2))) / 6.0
+        })
+        .sum()
+}
+
+#[test]
+fn loop_subdivision_keeps_topology_and_smooths() {
+    for m in [tetrahedron(), icosphere(0), torus(6, 5, 1.0, 0.3), double_torus(1)] {
+        let (v, f, chi) = counts(&m);
+        let e = undirected_edges(&m).len();
+        let s = loop_subdivide(&m);
+        assert_eq!(counts(&s), (v + e, 4 * f, chi));
+        assert_clean("loop_subdivide", &s);
+        assert!(orient(&s).expect("orientable").iter().all(|&f| !f));
+        assert!(signed_volume(&s) > 0.0 && signed_volume(&s) < signed_volume(&m));
+    }
+    // The icosahedron's vertices (valence 5) move towards the centre by the
+    // even rule; the edge points are 3/8 (a + b) + 1/8 (c + d).
+    let m = icosphere(0);
+    let s = loop_subdivide(&m);
+    let beta = 3.0 / 40.0;
+    let nb: Vec<u32> = undirected_edges(&m)
+        .iter()
+        .filter_map(|&(a, b)| (a == 0).then_some(b).or((b == 0).then_some(a)))
+        .collect();
+    assert_eq!(nb.len(), 5);
+    for k in 0..3 {
+        let sum: f64 = nb.iter().map(|&w| m.positions[w as usize][k]).sum();
+        let want = (1.0 - 5.0 * beta) * m.positions[0][k] + beta * sum;
+        assert!((s.positions[0][k] - want).abs() < 1e-15);
+    }
+    // Smoothing spreads the cube's corner defects (pi/2 each) over many
+    // vertices, their sum stays 4 pi (Gauss-Bonnet).
+    let c = loop_subdivide(&loop_subdivide(&subdivided_cube(2)));
+    let d = angle_defects(&c);
+    assert!((d.iter().sum::<f64>() - 4.0 * PI).abs() < 1e-10);
+    assert!(
+        d.iter().all(|&x| x < 0.5),
+        "max defect {}",
+        d.iter().fold(0.0, |a: f64, &b| a.max(b))
+    );
+    assert!(d.iter().filter(|&&x| x.abs() > 1e-3).count() > 8);
+}
+
+#[test]
+fn genus2_blob_is_smooth_curved_and_well_shaped() {
+    let m = genus2_blob();
+    assert_eq!(counts(&m), (3198, 6400, -2));
+    assert_clean("genus2_blob", &m);
+    assert_eq!((boundary_loop_count(&m), component_count(&m)), (0, 1));
+    assert!(orient(&m).expect("orientable").iter().all(|&f| !f));
+    assert!(signed_volume(&m) > 0.0, "outward");
+    // Coordinates on the 1e-6 grid.
+    assert!(m
+        .positions
+        .iter()
+        .flatten()
+        .all(|&x| (x * 1e6 - (x * 1e6).round()).abs() < 1e-6));
+    // Curved everywhere, no corner: every vertex has a nonzero defect below 0.4.
+    let d = angle_defects(&m);
+    assert!(d.iter().all(|&x| x.abs() > 1e-6 && x.abs() < 0.4), "defects");
+    assert!((d.iter().sum::<f64>() + 4.0 * PI).abs() < 1e-9);
+    // No slivers: every angle above 17 degrees, none above 140.
+    for f in &m.faces {
+        let p = |i: usize| m.positions[f[i] as usize];
+        for i in 0..3 {
+            let a = corner_angle(p(i), p((i + 1) % 3), p((i + 2) % 3)).to_degrees();
+            assert!((17.0..140.0).contains(&a), "face {f:?}: angle {a}");
+        }
+    }
+    // Not symmetric under x -> -x or y -> -y (the bounding box alone is off centre).
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in &m.positions {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    assert!((0..3).all(|k| (lo[k] + hi[k]).abs() > 0.01), "{lo:?} {hi:?}");
+    assert_eq!(genus2_blob(), m, "deterministic");
+}
+
 #[test]
 fn disk_and_annulus_counts() {
     for (r, s) in [(1, 3), (6, 24), (3, 8)] {
@@ -459,11 +547,14 @@ fn fixture_metadata_is_consistent() {
         }
     }
     let clean = clean_fixtures();
-    assert_eq!(clean.len(), 12);
+    assert_eq!(clean.len(), 13);
     let cube = clean.iter().find(|f| f.name == "cube").expect("cube");
     assert_eq!((cube.vertices, cube.faces, cube.chi), (98, 192, 2));
+    let blob = clean.iter().find(|f| f.name == "genus2_blob").expect("genus2_blob");
+    assert_eq!((blob.vertices, blob.faces, blob.chi, blob.genus), (3198, 6400, -2, 2));
+    // genus2_blob.obj is about 200 KB of it.
     let total: usize = fixture_files().iter().map(|(_, c)| c.len()).sum();
-    assert!(total < 300_000, "fixtures total {total} bytes");
+    assert!(total < 400_000, "fixtures total {total} bytes");
     // Deterministic.
     assert_eq!(fixture_files(), fixture_files());
 }
