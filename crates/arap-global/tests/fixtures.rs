@@ -20,13 +20,18 @@ fn every_clean_fixture_is_seamless_with_monotone_energy() {
         let cones = pipeline_cones(&m, &p);
         let s = setup(&m, &p, cones.clone());
         let r = run(&m, &p, &s, &ArapConfig::default());
-        // The local-global iteration's energy never increases.
+        // The local-global iteration's energy never increases. Its history
+        // alone: the flip repair and the unfolding pass (which the default run
+        // `r` keeps, and which it checks below) trade energy for fixing folds
+        // by design, and plain local-global folds the genus-2 blob.
         let lg = run(
             &m,
             &p,
             &s,
             &ArapConfig {
                 method: incflat_arap::Method::LocalGlobal,
+                flip_repair_rounds: 0,
+                unfold_rounds: 0,
                 ..ArapConfig::default()
             },
         );
