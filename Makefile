@@ -8,6 +8,9 @@
 #   make grid MESH=path/mesh.obj [GRID_ARGS="--quads 4000"]   # integer-grid map -> out/<name>/grid.obj, grid.glb
 #                                                              # (a non-default density: out/<name>/grid-quads-4000/)
 #   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.glb, quads.map.json
+#   make python                   # the Python wheel -> target/wheels/incflat-*.whl (maturin)
+#   make python-test              # the wheel in a fresh venv (numpy, pytest) and its tests
+#   make workflow                 # the Snakemake workflow on workflow/config.yaml's meshes -> out/workflow/
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e + stress subset
 #   make stress                   # generated stress families through make run, verified -> out/stress/stress.md
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
@@ -24,7 +27,7 @@ MAKEFLAGS += --no-builtin-rules
 CARGO   ?= cargo
 PROFILE ?= release
 BIN     := target/$(PROFILE)
-MESH    ?= fixtures/meshes/double_torus.obj
+MESH    ?= fixtures/meshes/genus2_blob.obj
 NAME    := $(basename $(notdir $(MESH)))
 OUT     ?= out
 # CONES=path swaps external cones in for the rounding stage; such runs get their
@@ -45,8 +48,20 @@ WELD_FLAG := $(if $(WELD),--weld,)
 GRID_ARGS ?=
 empty :=
 space := $(empty) $(empty)
+comma := ,
 GRID_TAG := $(subst $(space),-,$(strip $(subst --,,$(GRID_ARGS))))
 GDIR    := $(DIR)$(if $(GRID_TAG),/grid-$(GRID_TAG),)
+
+# Python for the tools and the wheel. maturin and snakemake are used from PATH
+# when there, else pip-installed into $(OUT)/tools-venv; python-test's fresh
+# venv is $(OUT)/python-venv.
+PYTHON ?= python3
+PY_VENV := $(abspath $(OUT))/python-venv
+TOOLS_VENV := $(abspath $(OUT))/tools-venv
+SNAKEMAKE ?= $(or $(shell command -v snakemake 2>/dev/null),$(TOOLS_VENV)/bin/snakemake)
+MATURIN ?= $(or $(shell command -v maturin 2>/dev/null),$(TOOLS_VENV)/bin/maturin)
+SNAKEMAKE_DEP := $(filter $(TOOLS_VENV)/%,$(SNAKEMAKE))
+MATURIN_DEP := $(filter $(TOOLS_VENV)/%,$(MATURIN))
 
 STAGE_BINS := mesh-io discrete-geometry cone-flatten cone-round cross-field arap-global integer-grid quad-extract incflat-inspect incflat-report
 
@@ -173,6 +188,7 @@ test:
 	$(MAKE) --no-print-directory e2e
 	$(MAKE) --no-print-directory tools-test
 	$(MAKE) --no-print-directory grid-eval
+	$(MAKE) --no-print-directory python-test
 	$(MAKE) --no-print-directory stress STRESS_ARGS=--ci
 
 # End-to-end snapshot of `make run` on three small fixtures, compared with
@@ -195,8 +211,8 @@ grid-eval: build
 # `make run` on the cube to check arap-global's summary-line parser against
 # incflat-inspect. INCFLAT_BIN=dir runs them on prebuilt binaries.
 .PHONY: tools-test
-tools-test: build
-	python3 -m unittest discover -s tools/tests
+tools-test: build $(SNAKEMAKE_DEP)
+	SNAKEMAKE=$(SNAKEMAKE) python3 -m unittest discover -s tools/tests
 
 # SHA-256 of every artifact and export `make run` writes for the three e2e
 # fixtures and the shared fandisk and elephant (tools/e2e/artifact_digests.py):
@@ -209,6 +225,37 @@ digests: build
 
 digests-check: build
 	python3 tools/e2e/artifact_digests.py --check $(DIGESTS)
+
+# The Python package (crates/incflat-py: pyo3 + numpy, abi3 for Python >= 3.9)
+# built by maturin into target/wheels/; maturin is pip-installed when missing.
+# python-test installs the wheel into a fresh venv ($(OUT)/python-venv) with
+# numpy and pytest only, and runs crates/incflat-py/tests against make run.
+.PHONY: python python-test workflow
+python: $(MATURIN_DEP)
+	rm -f target/wheels/incflat-*.whl
+	$(MATURIN) build --quiet --release --locked -m crates/incflat-py/Cargo.toml -o target/wheels
+
+python-test: python build
+	rm -rf $(PY_VENV)
+	$(PYTHON) -m venv $(PY_VENV)
+	$(PY_VENV)/bin/pip install --quiet numpy
+	$(PY_VENV)/bin/pip install --quiet target/wheels/incflat-*.whl
+	cd /tmp && $(PY_VENV)/bin/python -c "import importlib.metadata as m, incflat; \
+		extra = sorted({d.metadata['Name'].lower() for d in m.distributions()} - {'pip', 'setuptools', 'numpy', 'incflat'}); \
+		assert not extra, extra; print('incflat', incflat.__version__, 'imports with numpy alone')"
+	$(PY_VENV)/bin/pip install --quiet pytest
+	cd /tmp && $(PY_VENV)/bin/python -m pytest -q -p no:cacheprovider $(CURDIR)/crates/incflat-py/tests
+
+# The Snakemake workflow (workflow/README.md) on workflow/config.yaml's meshes;
+# SNAKEMAKE_ARGS adds options (e.g. --config meshes_glob='dir/*.obj' out=out/x).
+# Without snakemake on PATH it is pip-installed into $(OUT)/snakemake-venv.
+SNAKEMAKE_ARGS ?=
+workflow: build $(SNAKEMAKE_DEP)
+	$(SNAKEMAKE) --cores $(shell nproc) -s workflow/Snakefile --configfile workflow/config.yaml $(SNAKEMAKE_ARGS)
+
+$(TOOLS_VENV)/bin/snakemake $(TOOLS_VENV)/bin/maturin:
+	[ -x $(TOOLS_VENV)/bin/pip ] || $(PYTHON) -m venv $(TOOLS_VENV)
+	$(TOOLS_VENV)/bin/pip install --quiet $(if $(filter %/maturin,$@),'maturin>=1.5$(comma)<2',snakemake)
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -52,10 +52,14 @@ const LAYERS: &[(&str, u32)] = &[
     // Tools: read artifacts, never call a stage's library.
     ("incflat-inspect", 6),
     ("incflat-report", 6),
+    // The one-call facade over every stage (same layer as the tools: neither
+    // uses the other), and its Python bindings.
+    ("incflat", 6),
+    ("incflat-py", 7),
     // Dev-dependency only (checked below).
     ("incflat-testkit", 1),
     // The end-to-end tests may use everything.
-    ("incflat-e2e", 7),
+    ("incflat-e2e", 8),
 ];
 
 /// The layer of the algorithm stages.

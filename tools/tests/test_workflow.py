@@ -102,6 +102,12 @@ class WorkflowMatchesMakeRun(unittest.TestCase):
                 a, b = (json.loads((o / name / "candidates.stats.json").read_text()) for o in (self.sm_out, self.mk_out))
                 self.assertEqual(without_timings(a), without_timings(b))
 
+    def test_readme_documents_the_command_tested_here(self):
+        readme = (common.REPO / "README.md").read_text()
+        documented = " ".join(str(a) for a in self.base[1:7])
+        self.assertIn(f"snakemake {documented}", readme)
+        self.assertEqual(documented, "--cores 2 -s workflow/Snakefile --configfile workflow/config.yaml")
+
     def test_same_files_as_make_run(self):
         for name in MESHES:
             files = [sorted(str(p.relative_to(o / name)) for p in (o / name).rglob("*")) for o in (self.sm_out,

@@ -42,6 +42,12 @@
 mod pipeline;
 pub mod stage;
 
+/// The README's Rust quick start (its ```rust blocks), compiled and run as
+/// doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 use std::path::Path;
 
 use serde::Serialize;

@@ -89,7 +89,7 @@ pub enum MeshError {
     #[error("no valid face is left after dropping {dropped} faces that repeat a vertex")]
     NothingLeft { dropped: usize },
     /// A polygon index outside `0..#V`.
-    #[error("face {polygon} ({location}) refers to vertex {index} (0-based), but the file has {n_vertices} vertices")]
+    #[error("face {polygon} ({location}) refers to vertex {index} (0-based), but the input has {n_vertices} vertices")]
     IndexOutOfRange {
         polygon: usize,
         location: String,
