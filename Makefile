@@ -10,7 +10,7 @@
 #   make quads MESH=path/mesh.obj [GRID_ARGS=...]   # quad mesh -> out/<name>/quads.obj, quads.glb, quads.map.json
 #   make python                   # the Python wheel -> target/wheels/incflat-*.whl (maturin)
 #   make python-test              # the wheel in a fresh venv (numpy, pytest) and its tests
-#   make workflow                 # the Snakemake workflow on workflow/config.yaml's meshes -> out/workflow/
+#   make workflow                 # the Snakemake workflow on workflow/config.yaml's meshes -> out/<name>/, out/stats.tsv
 #   make test                     # the whole test suite (what CI runs): cargo tests + e2e + stress subset
 #   make stress                   # generated stress families through make run, verified -> out/stress/stress.md
 #   make e2e                      # end-to-end snapshot of make run on three fixtures
@@ -248,10 +248,11 @@ python-test: python build
 
 # The Snakemake workflow (workflow/README.md) on workflow/config.yaml's meshes;
 # SNAKEMAKE_ARGS adds options (e.g. --config meshes_glob='dir/*.obj' out=out/x).
-# Without snakemake on PATH it is pip-installed into $(OUT)/snakemake-venv.
+# Without snakemake on PATH it is pip-installed into $(OUT)/tools-venv.
 SNAKEMAKE_ARGS ?=
 workflow: build $(SNAKEMAKE_DEP)
-	$(SNAKEMAKE) --cores $(shell nproc) -s workflow/Snakefile --configfile workflow/config.yaml $(SNAKEMAKE_ARGS)
+	$(SNAKEMAKE) --cores $(shell nproc) -s workflow/Snakefile --configfile workflow/config.yaml \
+		--config out=$(OUT) bin=$(BIN) $(SNAKEMAKE_ARGS)
 
 $(TOOLS_VENV)/bin/snakemake $(TOOLS_VENV)/bin/maturin:
 	[ -x $(TOOLS_VENV)/bin/pip ] || $(PYTHON) -m venv $(TOOLS_VENV)

@@ -71,6 +71,7 @@ class Info(TypedDict, total=False):
     stats: Stats
     seconds: dict[str, float]  # per stage
     repairs: list[Repair]
+    diagnostics: list[str]  # "stage: line", the stages' notes and warnings
     grid: Grid  # with grid=True, grid_quads=..., grid_edge=... or quads=True
     quads: Quads  # with quads=True
     files: list[str]  # parametrize_file with out_dir
@@ -80,6 +81,7 @@ ArrayLike = Union[npt.ArrayLike, Sequence[Sequence[float]]]
 def parametrize(
     V: ArrayLike,
     F: ArrayLike,
+    /,
     *,
     weld: bool = False,
     strict: bool = False,

@@ -70,6 +70,10 @@ pub fn run(files: &Files<'_>, source: Source<'_>, cfg: &RoundConfig) -> Result<(
             ConeInput::Candidates(&cand.payload)
         }
         Source::File(path) => {
+            // The format first: an unknown one is invalid input, missing or not.
+            if detect_source(&incflat_stage::base_name(path)).is_none() {
+                return Err(unknown_format(path));
+            }
             bytes = incflat_stage::read_file(path)?;
             run.file_input("cones", path, incflat_artifact::sha256(&bytes));
             ConeInput::File { path, bytes: &bytes }
@@ -77,6 +81,13 @@ pub fn run(files: &Files<'_>, source: Source<'_>, cfg: &RoundConfig) -> Result<(
     };
     let payload = compute(&mut run, &mesh_art.payload, &loaded, &geom_art.payload, input, cfg)?;
     run.write(files.output, cfg, &payload)
+}
+
+fn unknown_format(path: &Path) -> StageError {
+    StageError::input(anyhow::anyhow!(
+        "cannot tell the format of `{}`: use *.json, *_Th_hat, *.sings or *.rawfield",
+        path.display()
+    ))
 }
 
 /// Where the cones of [`compute`] come from, in memory.
@@ -121,12 +132,7 @@ pub fn compute(
             )
         }
         ConeInput::File { path, bytes } => {
-            let kind = detect_source(&incflat_stage::base_name(path)).ok_or_else(|| {
-                StageError::input(anyhow::anyhow!(
-                    "cannot tell the format of `{}`: use *.json, *_Th_hat, *.sings or *.rawfield",
-                    path.display()
-                ))
-            })?;
+            let kind = detect_source(&incflat_stage::base_name(path)).ok_or_else(|| unknown_format(path))?;
             let imported = import_cones(bytes, kind, &loaded.mesh, &loaded.positions, &mesh.vertex_of_input)
                 .map_err(|e| StageError::of(e, format!("importing `{}`", path.display())))?;
             for n in &imported.notes {

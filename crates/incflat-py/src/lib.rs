@@ -61,6 +61,15 @@ fn rows<'py, T: numpy::Element + Copy>(
                 .join(", ")
         )));
     }
+    if kind == b'u' && untyped.len() > 0 {
+        // uint64 above i64::MAX would wrap to a negative index.
+        let max: u64 = arr.call_method0("max")?.extract().unwrap_or(u64::MAX);
+        if max > i64::MAX as u64 {
+            return Err(PyValueError::new_err(format!(
+                "{name} holds the index {max}, beyond any vertex"
+            )));
+        }
+    }
     let converted = arr.call_method1("astype", (dtype,))?;
     let typed = converted
         .cast::<PyArray2<T>>()
@@ -82,6 +91,9 @@ fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
     let mut grid_config = None;
     for (k, v) in kwargs.iter() {
         let key: String = k.extract()?;
+        if v.is_none() {
+            continue; // the stub's defaults: None means "not given"
+        }
         let section = || -> PyResult<String> { v.py().import("json")?.call_method1("dumps", (&v,))?.extract() };
         match key.as_str() {
             "weld" => o.clean.weld = v.extract()?,
@@ -93,10 +105,8 @@ fn options(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Options> {
             "grid_quads" => quads_n = Some(v.extract()?),
             "grid_edge" => edge = Some(v.extract()?),
             "cones" => {
-                if !v.is_none() {
-                    let path: PathBuf = v.extract()?;
-                    o.cones = Some(facade::ExternalCones::read(&path).map_err(to_py)?);
-                }
+                let path: PathBuf = v.extract()?;
+                o.cones = Some(facade::ExternalCones::read(&path).map_err(to_py)?);
             }
             "flatten" => o.configure("cone-flatten", &section()?).map_err(to_py)?,
             "round" => o.configure("cone-round", &section()?).map_err(to_py)?,
@@ -184,6 +194,7 @@ fn result<'py>(py: Python<'py>, p: &Parametrization, files: &[PathBuf]) -> PyRes
         repairs.append(d)?;
     }
     info.set_item("repairs", repairs)?;
+    info.set_item("diagnostics", p.diagnostics.clone())?;
     if let Some(g) = &p.grid {
         let d = PyDict::new(py);
         d.set_item("uv", array2(py, &g.uvs)?)?;

@@ -44,7 +44,8 @@ def read_obj(path: Path):
 
 
 def make_run(mesh: Path, out: Path) -> Path:
-    env = dict(os.environ)
+    # Not the parent make's flags (make python-test ARAP_CONFIG=... must not leak in).
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MFLAGS", "MAKELEVEL")}
     r = subprocess.run(["make", "-s", "run", f"MESH={mesh}", f"OUT={out}"], cwd=REPO, env=env,
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -84,6 +85,22 @@ def test_fandisk_gives_exactly_param_obj(tmp_path):
     assert info["stats"]["n_faces"] == 14454
 
 
+@pytest.mark.parametrize("name", ["unreferenced_vertex.obj", "bowtie.obj", "duplicate_face.obj"])
+def test_repaired_meshes_are_in_param_objs_numbering(name, tmp_path):
+    # The import repairs these (drops a vertex or a face, splits a vertex), so
+    # param.obj's v and f lines are not the arrays given: info says which.
+    mesh = REPO / "fixtures" / "meshes" / "dirty" / name
+    V, _, F, _ = read_obj(mesh)
+    UV, FUV, info = incflat.parametrize(V, F)
+    v, vt, fv, ft = read_obj(make_run(mesh, tmp_path))
+    assert np.array_equal(UV, vt) and np.array_equal(FUV, ft)
+    assert np.array_equal(info["vertices"], v) and np.array_equal(info["faces"], fv)
+    assert info["repairs"], "the fixture needs a repair"
+    for c in info["cones"]:
+        assert 0 <= c["vertex"] < len(v)
+    assert any(d.startswith("mesh-io: ") for d in info["diagnostics"])
+
+
 def test_parametrize_file_writes_make_runs_files(torus, tmp_path):
     UV, FUV, info = incflat.parametrize_file(str(torus), tmp_path / "py")
     ref = make_run(torus, tmp_path / "make")
@@ -100,7 +117,8 @@ def test_parametrize_file_writes_make_runs_files(torus, tmp_path):
         (np.eye(3), np.array([[0.0, 1.0, 2.0]]), r"F must be .*\(integer\), got dtype float64"),
         (np.eye(3), np.array([[0, 1, 5]]), r"face 0 .* refers to vertex 5"),
         (np.array([[0, 0, 0], [np.nan, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]), r"vertex 1"),
-        (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int32), r"."),
+        (np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int32), r"the mesh is empty"),
+        (np.eye(3), np.array([[0, 1, 2**63]], dtype=np.uint64), r"F holds the index 9223372036854775808"),
         ([[0, 0, 0], [1, 0, 0]], [[0, 1, -1]], r"face 0"),
     ],
 )

@@ -21,7 +21,7 @@
 //!     [2, 0, 5], [1, 2, 5], [3, 1, 5], [0, 3, 5],
 //! ];
 //! let p = incflat::parametrize(&positions, &triangles, &incflat::Options::default())?;
-//! // Every vertex has curvature pi: the cones carry 4 chi = 8 quarter turns.
+//! // Every vertex has curvature 2 pi / 3; the cones carry 4 chi = 8 quarter turns.
 //! assert_eq!(p.cones.iter().map(|c| c.k).sum::<i32>(), 8);
 //! assert_eq!(p.face_uvs.len(), 8);
 //! assert_eq!(p.stats.flipped, 0);
@@ -129,8 +129,9 @@ impl ExternalCones {
 impl Options {
     /// Overrides fields of one stage's configuration from a JSON object (the
     /// keys of its TOML file): `section` is `clean`, `cone-flatten`,
-    /// `cone-round`, `arap-global` or `integer-grid`. Unknown keys and values
-    /// of the wrong type are invalid input.
+    /// `cone-round`, `arap-global` or `integer-grid` (which also turns the
+    /// grid step on, at the default density unless set). Unknown keys and
+    /// values of the wrong type are invalid input.
     ///
     /// ```
     /// let mut o = incflat::Options::default();
@@ -208,6 +209,9 @@ pub struct Parametrization {
     pub repairs: Vec<Repair>,
     /// The integer-grid map, when asked for.
     pub grid: Option<GridMap>,
+    /// The stages' diagnostics and warnings, `stage: line` (what the stage
+    /// binaries record in their artifacts' provenance).
+    pub diagnostics: Vec<String>,
     /// The quad mesh, when asked for.
     pub quads: Option<QuadMesh>,
     /// Every stage's output, as the artifact payloads `make` would write.
@@ -376,6 +380,19 @@ impl Error {
             message: e.message(stage),
         }
     }
+    /// A stage's error on payloads that our own stages made: invalid input
+    /// there is an inconsistency between our stages, so our bug.
+    pub(crate) fn ours(stage: &'static str, e: incflat_stage::StageError) -> Self {
+        if e.failure == incflat_stage::Failure::InvalidInput {
+            let detail = e.message(stage);
+            Self::internal(
+                stage,
+                format!("an artifact made by another stage of ours was rejected: {detail}"),
+            )
+        } else {
+            Self::of(stage, e)
+        }
+    }
     pub(crate) fn invalid(stage: &'static str, message: String) -> Self {
         Self {
             kind: ErrorKind::InvalidInput,
@@ -411,17 +428,19 @@ pub fn parametrize(
     triangles: &[[i64; 3]],
     options: &Options,
 ) -> Result<Parametrization, Error> {
-    incflat_stage::quietly(!options.verbose, || {
+    guarded(options, || {
+        let t = std::time::Instant::now();
         let (_, mesh) = mesh_io::import_arrays(positions, triangles, "arrays", &options.clean)
             .map_err(|e| Error::of("mesh-io", incflat_stage::StageError::of(e, "validating the arrays")))?;
-        pipeline::run(mesh, options)
+        pipeline::run(mesh, t.elapsed().as_secs_f64(), options)
     })
 }
 
 /// Parametrizes a mesh file (OBJ, OFF, PLY, glTF/GLB): what `make run
 /// MESH=path` computes.
 pub fn parametrize_file(path: &Path, options: &Options) -> Result<Parametrization, Error> {
-    incflat_stage::quietly(!options.verbose, || {
+    guarded(options, || {
+        let t = std::time::Instant::now();
         let read = mesh_io::input::read_path(path).map_err(|e| {
             Error::of(
                 "mesh-io",
@@ -434,6 +453,21 @@ pub fn parametrize_file(path: &Path, options: &Options) -> Result<Parametrizatio
                 incflat_stage::StageError::of(e, format!("validating `{}`", path.display())),
             )
         })?;
-        pipeline::run(mesh, options)
+        pipeline::run(mesh, t.elapsed().as_secs_f64(), options)
+    })
+}
+
+/// Runs `f` quietly unless `options.verbose`, and turns a panic (a bug of
+/// ours: no input may cause one) into an internal [`Error`] instead of
+/// unwinding into the caller (a Python interpreter, say).
+fn guarded(options: &Options, f: impl FnOnce() -> Result<Parametrization, Error>) -> Result<Parametrization, Error> {
+    let run = std::panic::AssertUnwindSafe(|| incflat_stage::quietly(!options.verbose, f));
+    std::panic::catch_unwind(run).unwrap_or_else(|panic| {
+        let what = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        Err(Error::internal("incflat", format!("a stage panicked: {what}")))
     })
 }

@@ -40,31 +40,59 @@ pub struct Artifacts {
     pub quads: Option<Quads>,
 }
 
-/// Times the stages and tags their errors.
+/// Times the stages, keeps their diagnostics and classes their errors.
 struct Clock {
     seconds: Vec<(String, f64)>,
+    diagnostics: Vec<String>,
 }
 
 impl Clock {
-    fn stage<T>(&mut self, name: &'static str, f: impl FnOnce() -> Result<T, StageError>) -> Result<T, Error> {
+    /// Runs one stage on payloads of ours (its invalid-input errors are our
+    /// bugs); `run` collects its diagnostics.
+    fn stage<T>(&mut self, name: &'static str, f: impl FnOnce(&mut Run) -> Result<T, StageError>) -> Result<T, Error> {
+        self.stage_on(name, false, f)
+    }
+
+    /// [`Clock::stage`]; with `user_input` its invalid-input errors are the
+    /// caller's (a cone file of theirs).
+    fn stage_on<T>(
+        &mut self,
+        name: &'static str,
+        user_input: bool,
+        f: impl FnOnce(&mut Run) -> Result<T, StageError>,
+    ) -> Result<T, Error> {
         let t = Instant::now();
-        let r = f().map_err(|e| Error::of(name, e));
+        let mut run = Run::new(name, env!("CARGO_PKG_VERSION"));
+        let r = f(&mut run).map_err(|e| {
+            if user_input {
+                Error::of(name, e)
+            } else {
+                Error::ours(name, e)
+            }
+        });
         self.seconds.push((name.to_string(), t.elapsed().as_secs_f64()));
+        self.diagnostics
+            .extend(run.diagnostics().iter().map(|d| format!("{name}: {d}")));
         r
     }
 }
 
-/// Runs every stage on a MESH payload (what `mesh-io import` made of the input).
-pub(crate) fn run(mesh: Mesh, options: &Options) -> Result<Parametrization, Error> {
+/// Runs every stage on a MESH payload (what `mesh-io import` made of the
+/// input in `import_seconds`).
+pub(crate) fn run(mesh: Mesh, import_seconds: f64, options: &Options) -> Result<Parametrization, Error> {
     note(&mesh_io::stage::import_summary(&mesh));
-    let mut clock = Clock { seconds: Vec::new() };
-    let loaded = clock.stage("mesh-io", || {
-        mesh_io::from_artifact(&mesh).map_err(|e| StageError::of(e, "loading the MESH artifact"))
-    })?;
-    let version = env!("CARGO_PKG_VERSION");
-    let geometry = clock.stage("discrete-geometry", || {
-        discrete_geometry::stage::compute(&mut Run::new("discrete-geometry", version), &loaded)
-    })?;
+    let t = Instant::now();
+    let loaded = mesh_io::from_artifact(&mesh)
+        .map_err(|e| Error::ours("mesh-io", StageError::of(e, "loading the MESH artifact")))?;
+    let mut clock = Clock {
+        seconds: vec![("mesh-io".into(), import_seconds + t.elapsed().as_secs_f64())],
+        diagnostics: mesh
+            .findings
+            .iter()
+            .map(|f| format!("mesh-io: {}: {} {}", f.code, f.count, f.action))
+            .collect(),
+    };
+    let geometry = clock.stage("discrete-geometry", |r| discrete_geometry::stage::compute(r, &loaded))?;
     let (candidates, cones) = match &options.cones {
         Some(ext) => {
             let path = std::path::Path::new(&ext.name);
@@ -72,30 +100,27 @@ pub(crate) fn run(mesh: Mesh, options: &Options) -> Result<Parametrization, Erro
                 path,
                 bytes: &ext.bytes,
             };
-            let cones = clock.stage("cone-round", || {
-                let mut r = Run::new("cone-round", version);
-                cone_round::stage::compute(&mut r, &mesh, &loaded, &geometry, input, &options.round)
+            let cones = clock.stage_on("cone-round", true, |r| {
+                cone_round::stage::compute(r, &mesh, &loaded, &geometry, input, &options.round)
             })?;
             (None, cones)
         }
         None => {
-            let (cand, _) = clock.stage("cone-flatten", || {
+            let (cand, _) = clock.stage("cone-flatten", |_| {
                 cone_flatten::stage::compute(&loaded, &options.flatten)
             })?;
-            let cones = clock.stage("cone-round", || {
+            let cones = clock.stage("cone-round", |r| {
                 let input = cone_round::stage::ConeInput::Candidates(&cand);
-                let mut r = Run::new("cone-round", version);
-                cone_round::stage::compute(&mut r, &mesh, &loaded, &geometry, input, &options.round)
+                cone_round::stage::compute(r, &mesh, &loaded, &geometry, input, &options.round)
             })?;
             (Some(cand), cones)
         }
     };
-    let field = clock.stage("cross-field", || {
+    let field = clock.stage("cross-field", |_| {
         cross_field::stage::compute(&loaded, &geometry, &cones, "cone-round")
     })?;
-    let param = clock.stage("arap-global", || {
-        let mut r = Run::new("arap-global", version);
-        arap_global::stage::compute(&mut r, &loaded, &cones, &field, "cross-field", &options.arap)
+    let param = clock.stage("arap-global", |r| {
+        arap_global::stage::compute(r, &loaded, &cones, &field, "cross-field", &options.arap)
     })?;
 
     let grid_options = match (options.grid, options.quads) {
@@ -118,29 +143,26 @@ pub(crate) fn run(mesh: Mesh, options: &Options) -> Result<Parametrization, Erro
     };
     if let Some(g) = grid_options {
         let distance = cone_round::stage::CollapseDistance::Grid(g.density);
-        let grid_cones = clock.stage("cone-round collapse", || {
-            let mut r = Run::new("cone-round", version);
-            cone_round::stage::compute_collapse(&mut r, &loaded, &arts.geometry, &arts.cones, distance, &options.round)
+        let grid_cones = clock.stage("cone-round collapse", |r| {
+            cone_round::stage::compute_collapse(r, &loaded, &arts.geometry, &arts.cones, distance, &options.round)
         })?;
-        let grid_field = clock.stage("cross-field (grid)", || {
+        let grid_field = clock.stage("cross-field (grid)", |_| {
             cross_field::stage::compute(&loaded, &arts.geometry, &grid_cones, "cone-round")
         })?;
-        let grid_param = clock.stage("arap-global (grid)", || {
-            let mut r = Run::new("arap-global", version);
-            arap_global::stage::compute(&mut r, &loaded, &grid_cones, &grid_field, "cross-field", &options.arap)
+        let grid_param = clock.stage("arap-global (grid)", |r| {
+            arap_global::stage::compute(r, &loaded, &grid_cones, &grid_field, "cross-field", &options.arap)
         })?;
-        let grid = clock.stage("integer-grid", || {
+        let grid = clock.stage("integer-grid", |r| {
             let inputs = integer_grid::stage::GridInputs {
                 cones: &grid_cones,
                 field: &grid_field,
                 field_producer: "cross-field",
                 param: &grid_param,
             };
-            let mut r = Run::new("integer-grid", version);
-            integer_grid::stage::compute(&mut r, &loaded, &inputs, g.density, &g.config)
+            integer_grid::stage::compute(r, &loaded, &inputs, g.density, &g.config)
         })?;
         if options.quads {
-            let quads = clock.stage("quad-extract", || {
+            let quads = clock.stage("quad-extract", |_| {
                 quad_extract::stage::compute(&arts.mesh.source.file_name, &loaded, &grid)
             })?;
             arts.quads = Some(quads);
@@ -150,15 +172,12 @@ pub(crate) fn run(mesh: Mesh, options: &Options) -> Result<Parametrization, Erro
         arts.grid_param = Some(grid_param);
         arts.grid = Some(grid);
     }
-    assemble(arts, &loaded, clock.seconds)
+    assemble(arts, &loaded, clock)
 }
 
 /// The caller's view of the payloads: indices in `param.obj`'s numbering.
-fn assemble(
-    arts: Artifacts,
-    loaded: &mesh_io::LoadedMesh,
-    seconds: Vec<(String, f64)>,
-) -> Result<Parametrization, Error> {
+fn assemble(arts: Artifacts, loaded: &mesh_io::LoadedMesh, clock: Clock) -> Result<Parametrization, Error> {
+    let Clock { seconds, diagnostics } = clock;
     let m = &arts.mesh;
     let (vertices, index, _) = mesh_io::write_obj::obj_vertices(m);
     let at = |v: u32| index[v as usize];
@@ -256,6 +275,7 @@ fn assemble(
         stats,
         repairs,
         grid,
+        diagnostics,
         quads,
         artifacts: arts,
     })

@@ -52,6 +52,7 @@ fn write_all(p: &Parametrization, dir: &Path) -> Result<Vec<PathBuf>, Error> {
         "stats": p.stats,
         "cones": p.cones,
         "repairs": p.repairs,
+        "diagnostics": p.diagnostics,
         "grid": p.grid.as_ref().map(|g| serde_json::json!({
             "scale": g.scale, "requested_quads": g.requested_quads, "achieved_quads": g.achieved_quads,
             "mean_distortion": g.mean_distortion, "flipped": g.flipped, "cones": g.cones,

@@ -160,7 +160,14 @@ fn check_seamless(p: &incflat::Parametrization, chain: &Path, with_candidates: b
 
 #[test]
 fn seamless_maps_match_the_stage_chain() {
-    for name in ["cube.obj", "torus.obj", "annulus.obj"] {
+    // Two repaired meshes too: a vertex dropped, a non-manifold vertex split.
+    for name in [
+        "cube.obj",
+        "torus.obj",
+        "annulus.obj",
+        "dirty/unreferenced_vertex.obj",
+        "dirty/bowtie.obj",
+    ] {
         let mesh = fixture(name);
         let tmp = tempfile::tempdir().expect("tempdir");
         let chain = tmp.path().join("chain");

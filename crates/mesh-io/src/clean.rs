@@ -103,6 +103,14 @@ pub enum MeshError {
         location: String,
         value: [f64; 3],
     },
+    /// A mesh too large, too small or too far from the origin for the
+    /// stages' f64 arithmetic (areas and cotangents take fourth powers of
+    /// lengths) and the exports' f32 positions.
+    #[error(
+        "the mesh's {what} is {value:e}; it must lie within {MIN_EXTENT:e} to {MAX_EXTENT:e} (areas and angles in \
+         f64, positions in the f32 exports): rescale or move the mesh"
+    )]
+    Extent { what: &'static str, value: f64 },
     /// A triangle of (numerically) zero area.
     #[error("face {polygon} ({location}) has zero area ({area:e}; vertices {vertices:?}){hint}")]
     ZeroArea {
@@ -193,6 +201,14 @@ fn examples(it: impl Iterator<Item = String>) -> Vec<String> {
 fn to_u32(n: usize) -> Result<u32, MeshError> {
     u32::try_from(n).map_err(|_| MeshError::TooLarge(n))
 }
+
+/// The smallest bounding-box diagonal accepted: the exports' f32 positions
+/// (glTF) stay normal numbers, and the stages' fourth powers of lengths far
+/// above f64's smallest.
+pub const MIN_EXTENT: f64 = 1e-30;
+/// The largest bounding-box diagonal and coordinate accepted (f32 positions
+/// are finite; fourth powers of lengths stay below 1e120).
+pub const MAX_EXTENT: f64 = 1e30;
 
 /// Validates and cleans a raw mesh.
 pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
@@ -469,6 +485,20 @@ pub fn clean(raw: &RawMesh, opts: &CleanOptions) -> Result<Cleaned, MeshError> {
         }
     }
     let diag2: f64 = (0..3).map(|k| (hi[k] - lo[k]).powi(2)).sum();
+    let extent = diag2.sqrt();
+    if !(MIN_EXTENT..=MAX_EXTENT).contains(&extent) {
+        return Err(MeshError::Extent {
+            what: "bounding-box diagonal",
+            value: extent,
+        });
+    }
+    let farthest = lo.iter().chain(&hi).fold(0.0f64, |m, x| m.max(x.abs()));
+    if farthest > MAX_EXTENT {
+        return Err(MeshError::Extent {
+            what: "largest coordinate",
+            value: farthest,
+        });
+    }
     let tol = 1e-12 * diag2;
     let mut zero_area = Vec::new();
     for (fi, t) in faces.iter().enumerate() {

@@ -28,6 +28,7 @@ impl Failing for MeshError {
             | MeshError::NothingLeft { .. }
             | MeshError::IndexOutOfRange { .. }
             | MeshError::NonFinite { .. }
+            | MeshError::Extent { .. }
             | MeshError::ZeroArea { .. }
             | MeshError::NonManifoldEdge { .. }
             | MeshError::NonOrientable { .. }

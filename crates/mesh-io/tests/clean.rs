@@ -432,3 +432,31 @@ fn a_non_manifold_triangulation_diagonal_is_named_as_such() {
         "{msg}"
     );
 }
+
+/// A mesh whose size or position the f64 stages and the f32 exports cannot
+/// hold is invalid input naming the offending quantity; just inside the range
+/// it cleans.
+#[test]
+fn meshes_out_of_the_representable_range_are_errors() {
+    let faces: &[&[i64]] = &[&[0, 2, 1], &[0, 1, 3], &[0, 3, 2], &[1, 2, 3]];
+    let scaled = |s: f64, offset: f64| -> Vec<[f64; 3]> { TET.iter().map(|p| p.map(|x| x * s + offset)).collect() };
+    for (s, offset, what) in [
+        (1e-31, 0.0, "bounding-box diagonal"),
+        (1e31, 0.0, "bounding-box diagonal"),
+        (1e200, 0.0, "bounding-box diagonal"),
+        (1e28, 2e30, "largest coordinate"),
+    ] {
+        let e = clean(&raw(&scaled(s, offset), faces), &CleanOptions::default()).unwrap_err();
+        assert!(
+            matches!(e, MeshError::Extent { what: w, .. } if w == what),
+            "scale {s}, offset {offset}: {e}"
+        );
+        let failure = incflat_stage::Failing::failure(&e);
+        assert_eq!(failure, incflat_stage::Failure::InvalidInput);
+        assert!(e.to_string().contains("rescale or move the mesh"), "{e}");
+    }
+    for (s, offset) in [(1e-29, 0.0), (1e29, 0.0), (1e26, 1e29)] {
+        let c = clean(&raw(&scaled(s, offset), faces), &CleanOptions::default());
+        assert!(c.is_ok(), "scale {s}, offset {offset}: {:?}", c.err());
+    }
+}
