@@ -34,6 +34,7 @@ fn variant(e: &MeshError) -> &'static str {
         MeshError::NothingLeft { .. } => "NothingLeft",
         MeshError::IndexOutOfRange { .. } => "IndexOutOfRange",
         MeshError::NonFinite { .. } => "NonFinite",
+        MeshError::Extent { .. } => "Extent",
         MeshError::ZeroArea { .. } => "ZeroArea",
         MeshError::NonManifoldEdge { .. } => "NonManifoldEdge",
         MeshError::NonOrientable { .. } => "NonOrientable",
