@@ -44,7 +44,7 @@ class Repair(TypedDict):
 class GridCone(TypedDict):
     vertex: int
     k: int
-    uv: Tuple[int, int]
+    uv: list[int]  # [u, v], integers
 
 class Grid(TypedDict):
     uv: npt.NDArray[np.float64]  # (w, 2), grid units (one unit is one quad edge)

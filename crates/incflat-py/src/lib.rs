@@ -15,7 +15,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyArrayDescrMethods, PyArrayMethods, PyUntypedArray, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 
 use facade::{ErrorKind, Options, Parametrization};
 
@@ -148,66 +148,36 @@ fn widen<const N: usize>(rows: &[[u32; N]]) -> Vec<[i64; N]> {
 
 type Triple<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<i64>>, Bound<'py, PyDict>);
 
+/// A serde value of the facade as the Python object `json.loads` makes of
+/// it (dicts, lists, numbers): one schema for stats.json and `info`.
+fn to_object<'py>(py: Python<'py>, value: &impl serde::Serialize) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
 /// `(UV, FUV, info)` of a parametrization.
 fn result<'py>(py: Python<'py>, p: &Parametrization, files: &[PathBuf]) -> PyResult<Triple<'py>> {
     let info = PyDict::new(py);
-    let s = &p.stats;
     info.set_item("vertices", array2(py, &p.vertices)?)?;
     info.set_item("faces", array2(py, &widen(&p.faces))?)?;
     info.set_item("distortion", numpy::PyArray1::from_slice(py, &p.distortion))?;
-    let cones = PyList::empty(py);
-    for c in &p.cones {
-        let d = PyDict::new(py);
-        d.set_item("vertex", c.vertex)?;
-        d.set_item("k", c.k)?;
-        d.set_item("angle", c.angle)?;
-        cones.append(d)?;
-    }
-    info.set_item("cones", cones)?;
+    info.set_item("cones", to_object(py, &p.cones)?)?;
     info.set_item("seams", array2(py, &widen(&p.seams))?)?;
-    let stats = PyDict::new(py);
-    stats.set_item("n_vertices", s.n_vertices)?;
-    stats.set_item("n_faces", s.n_faces)?;
-    stats.set_item("n_components", s.n_components)?;
-    stats.set_item("mean_distortion", s.mean_distortion)?;
-    stats.set_item("area_weighted_distortion", s.area_weighted_distortion)?;
-    stats.set_item("max_distortion", s.max_distortion)?;
-    stats.set_item("fraction_below_0_2", s.fraction_below_0_2)?;
-    stats.set_item("flipped", s.flipped)?;
-    stats.set_item("folded_cones", s.folded_cones)?;
-    stats.set_item("n_cones", s.n_cones)?;
-    stats.set_item("n_seam_edges", s.n_seam_edges)?;
-    stats.set_item("max_seam_residual", s.max_seam_residual)?;
-    stats.set_item("iterations", s.iterations)?;
+    let stats = to_object(py, &p.stats)?;
+    stats.del_item("seconds")?; // info["seconds"], as a dict
     info.set_item("stats", stats)?;
     let timings = PyDict::new(py);
-    for (stage, t) in &s.seconds {
+    for (stage, t) in &p.stats.seconds {
         timings.set_item(stage, t)?;
     }
     info.set_item("seconds", timings)?;
-    let repairs = PyList::empty(py);
-    for r in &p.repairs {
-        let d = PyDict::new(py);
-        d.set_item("code", &r.code)?;
-        d.set_item("action", &r.action)?;
-        d.set_item("count", r.count)?;
-        repairs.append(d)?;
-    }
-    info.set_item("repairs", repairs)?;
+    info.set_item("repairs", to_object(py, &p.repairs)?)?;
     info.set_item("diagnostics", p.diagnostics.clone())?;
     if let Some(g) = &p.grid {
         let d = PyDict::new(py);
         d.set_item("uv", array2(py, &g.uvs)?)?;
         d.set_item("fuv", array2(py, &widen(&g.face_uvs))?)?;
-        let cones = PyList::empty(py);
-        for c in &g.cones {
-            let e = PyDict::new(py);
-            e.set_item("vertex", c.vertex)?;
-            e.set_item("k", c.k)?;
-            e.set_item("uv", (c.uv[0], c.uv[1]))?;
-            cones.append(e)?;
-        }
-        d.set_item("cones", cones)?;
+        d.set_item("cones", to_object(py, &g.cones)?)?;
         d.set_item("scale", g.scale)?;
         d.set_item("requested_quads", g.requested_quads)?;
         d.set_item("achieved_quads", g.achieved_quads)?;

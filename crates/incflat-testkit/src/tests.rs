@@ -321,7 +321,8 @@ fn genus2_blob_is_smooth_curved_and_well_shaped() {
             assert!((17.0..140.0).contains(&a), "face {f:?}: angle {a}");
         }
     }
-    // Not symmetric under x -> -x or y -> -y (the bounding box alone is off centre).
+    // Not mirror-symmetric in x or y: mirrored about its bounding box's
+    // mid-plane, some vertex lands far from every vertex.
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
     for p in &m.positions {
         for k in 0..3 {
@@ -329,7 +330,22 @@ fn genus2_blob_is_smooth_curved_and_well_shaped() {
             hi[k] = hi[k].max(p[k]);
         }
     }
-    assert!((0..3).all(|k| (lo[k] + hi[k]).abs() > 0.01), "{lo:?} {hi:?}");
+    for k in 0..2 {
+        let mirror_gap = m
+            .positions
+            .iter()
+            .map(|p| {
+                let mut q = *p;
+                q[k] = lo[k] + hi[k] - q[k];
+                m.positions
+                    .iter()
+                    .map(|w| dist2(q, *w))
+                    .fold(f64::INFINITY, f64::min)
+                    .sqrt()
+            })
+            .fold(0.0, f64::max);
+        assert!(mirror_gap > 0.05 * (hi[k] - lo[k]), "axis {k}: mirror gap {mirror_gap}");
+    }
     assert_eq!(genus2_blob(), m, "deterministic");
 }
 
@@ -557,4 +573,8 @@ fn fixture_metadata_is_consistent() {
     assert!(total < 400_000, "fixtures total {total} bytes");
     // Deterministic.
     assert_eq!(fixture_files(), fixture_files());
+}
+
+fn dist2(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3).map(|k| (a[k] - b[k]).powi(2)).sum()
 }

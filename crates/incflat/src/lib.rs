@@ -320,18 +320,9 @@ pub struct QuadMesh {
     pub edge_length: f64,
 }
 
-/// The class of an [`Error`] (the stage binaries' exit codes).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ErrorKind {
-    /// The input cannot be used (binaries: exit code 2).
-    InvalidInput,
-    /// A file could not be read or written (exit code 1).
-    Io,
-    /// A bug of ours; the input was fine (exit code 1).
-    Internal,
-    /// A numerical step failed on valid input (exit code 3).
-    Numerical,
-}
+/// The class of an [`Error`]: the stage binaries' own classes (`InvalidInput`
+/// exit code 2, `Io` and `Internal` 1, `Numerical` 3).
+pub use incflat_stage::Failure as ErrorKind;
 
 /// A failure of a stage, with its message.
 #[derive(Debug)]
@@ -356,26 +347,15 @@ impl Error {
     }
     /// The binaries' exit code for this error.
     pub fn exit_code(&self) -> u8 {
-        match self.kind {
-            ErrorKind::Io | ErrorKind::Internal => 1,
-            ErrorKind::InvalidInput => 2,
-            ErrorKind::Numerical => 3,
-        }
+        self.kind.code()
     }
     /// A stage's error, classified like its binary's exit code.
     pub fn from_stage(stage: &'static str, e: incflat_stage::StageError) -> Self {
         Self::of(stage, e)
     }
     pub(crate) fn of(stage: &'static str, e: incflat_stage::StageError) -> Self {
-        use incflat_stage::Failure;
-        let kind = match e.failure {
-            Failure::Io => ErrorKind::Io,
-            Failure::Internal => ErrorKind::Internal,
-            Failure::InvalidInput => ErrorKind::InvalidInput,
-            Failure::Numerical => ErrorKind::Numerical,
-        };
         Self {
-            kind,
+            kind: e.failure,
             stage,
             message: e.message(stage),
         }
@@ -400,14 +380,9 @@ impl Error {
             message,
         }
     }
+    /// Our bug, with the stages' wording of what that means and what to report.
     pub(crate) fn internal(stage: &'static str, message: String) -> Self {
-        Self {
-            kind: ErrorKind::Internal,
-            stage,
-            message: format!(
-                "{message}\n  this is an internal error of incflat ({stage}), not a problem with your input; please report it"
-            ),
-        }
+        Self::of(stage, incflat_stage::StageError::internal(anyhow::anyhow!(message)))
     }
 }
 

@@ -183,12 +183,7 @@ fn assemble(arts: Artifacts, loaded: &mesh_io::LoadedMesh, clock: Clock) -> Resu
     let at = |v: u32| index[v as usize];
     let faces: Vec<[u32; 3]> = m.faces.iter().map(|f| f.map(at)).collect();
     let p = &arts.param;
-    let face_uvs = mesh_io::stage::face_uvs_of(m, &p.uvs, &p.corner_uv).map_err(|e| {
-        Error::internal(
-            "arap-global",
-            format!("its map does not fit the mesh: {}", e.message("arap-global")),
-        )
-    })?;
+    let face_uvs = mesh_io::stage::face_uvs_of(m, &p.uvs, &p.corner_uv).map_err(|e| Error::ours("arap-global", e))?;
     let cones = arts
         .cones
         .cones
@@ -234,12 +229,8 @@ fn assemble(arts: Artifacts, loaded: &mesh_io::LoadedMesh, clock: Clock) -> Resu
         .collect();
     let grid = match &arts.grid {
         Some(g) => Some(GridMap {
-            face_uvs: mesh_io::stage::face_uvs_of(m, &g.uvs, &g.corner_uv).map_err(|e| {
-                Error::internal(
-                    "integer-grid",
-                    format!("its map does not fit the mesh: {}", e.message("integer-grid")),
-                )
-            })?,
+            face_uvs: mesh_io::stage::face_uvs_of(m, &g.uvs, &g.corner_uv)
+                .map_err(|e| Error::ours("integer-grid", e))?,
             uvs: g.uvs.clone(),
             cones: g
                 .cones

@@ -19,8 +19,7 @@ fn write_all(p: &Parametrization, dir: &Path) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| {
         Error::of(
             "incflat",
-            incflat_stage::StageError::new(incflat_stage::Failure::Io, e)
-                .context(format!("creating `{}`", dir.display())),
+            incflat_stage::StageError::io(e).context(format!("creating `{}`", dir.display())),
         )
     })?;
     let a = &p.artifacts;
@@ -62,8 +61,7 @@ fn write_all(p: &Parametrization, dir: &Path) -> Result<Vec<PathBuf>, Error> {
             "edge_length": q.edge_length,
         })),
     });
-    let text = serde_json::to_string_pretty(&doc).map_err(|e| Error::internal("incflat", e.to_string()))?;
-    incflat_stage::write_file(&stats, text.as_bytes()).map_err(io)?;
+    incflat_stage::write_json(&stats, &doc).map_err(io)?;
     Ok(written)
 }
 

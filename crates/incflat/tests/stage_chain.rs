@@ -27,6 +27,20 @@ fn digest<P: Payload>(p: &P) -> [u8; 32] {
     payload_digest(p).expect("digest")
 }
 
+/// The facade's payload is the one the chain wrote at `path`.
+fn same_payload<P: Payload>(p: &P, path: &Path) {
+    assert!(digest(p) == digest_of_file::<P>(path), "{} differs", path.display());
+}
+
+/// The same f64s, bit for bit.
+fn same_bits(a: &[[f64; 2]], b: &[[f64; 2]]) {
+    assert_eq!(a.len(), b.len());
+    assert!(a
+        .iter()
+        .zip(b)
+        .all(|(x, y)| x[0].to_bits() == y[0].to_bits() && x[1].to_bits() == y[1].to_bits()));
+}
+
 /// `make run`'s chain (with `cones`: `make run CONES=...`) into `dir`.
 fn seamless_chain(mesh: &Path, cones: Option<&Path>, dir: &Path) {
     let f = |n: &str| dir.join(n);
@@ -122,33 +136,21 @@ fn same_bytes(a: &Path, b: &Path) {
 }
 
 fn check_seamless(p: &incflat::Parametrization, chain: &Path, with_candidates: bool) {
-    use incflat_artifact::{candidates::Candidates, cones::Cones, field::Field, geometry::Geometry, mesh::Mesh};
     let a = &p.artifacts;
-    assert_eq!(digest(&a.mesh), digest_of_file::<Mesh>(&chain.join("mesh.art")));
-    assert_eq!(
-        digest(&a.geometry),
-        digest_of_file::<Geometry>(&chain.join("geometry.art"))
-    );
+    same_payload(&a.mesh, &chain.join("mesh.art"));
+    same_payload(&a.geometry, &chain.join("geometry.art"));
     if with_candidates {
         let cand = a.candidates.as_ref().expect("candidates");
-        assert_eq!(
-            digest(cand),
-            digest_of_file::<Candidates>(&chain.join("candidates.art"))
-        );
+        same_payload(cand, &chain.join("candidates.art"));
     } else {
         assert!(a.candidates.is_none());
     }
-    assert_eq!(digest(&a.cones), digest_of_file::<Cones>(&chain.join("cones.art")));
-    assert_eq!(digest(&a.field), digest_of_file::<Field>(&chain.join("field.art")));
+    same_payload(&a.cones, &chain.join("cones.art"));
+    same_payload(&a.field, &chain.join("field.art"));
     let param = read_artifact::<incflat_artifact::param::Param>(&chain.join("param.art")).expect("param");
     assert_eq!(digest(&a.param), digest(&param.payload));
     // The same f64s, bit for bit, in the caller's view too.
-    assert_eq!(p.uvs.len(), param.payload.uvs.len());
-    assert!(p
-        .uvs
-        .iter()
-        .zip(&param.payload.uvs)
-        .all(|(x, y)| x[0].to_bits() == y[0].to_bits() && x[1].to_bits() == y[1].to_bits()));
+    same_bits(&p.uvs, &param.payload.uvs);
     assert_eq!(
         p.stats.mean_distortion.to_bits(),
         param.payload.metrics.mean_distortion.to_bits()
@@ -210,7 +212,6 @@ fn external_cones_match_the_stage_chain() {
 
 #[test]
 fn grid_and_quads_match_the_stage_chain() {
-    use incflat_artifact::{cones::Cones, field::Field, grid::Grid, param::Param, quads::Quads};
     let mesh = fixture("torus.obj");
     let tmp = tempfile::tempdir().expect("tempdir");
     let chain = tmp.path().join("chain");
@@ -225,26 +226,11 @@ fn grid_and_quads_match_the_stage_chain() {
     check_seamless(&p, &chain, true);
     let a = &p.artifacts;
     let d = |n: &str| chain.join(n);
-    assert_eq!(
-        digest(a.grid_cones.as_ref().expect("c")),
-        digest_of_file::<Cones>(&d("grid-cones.art"))
-    );
-    assert_eq!(
-        digest(a.grid_field.as_ref().expect("f")),
-        digest_of_file::<Field>(&d("grid-field.art"))
-    );
-    assert_eq!(
-        digest(a.grid_param.as_ref().expect("p")),
-        digest_of_file::<Param>(&d("grid-param.art"))
-    );
-    assert_eq!(
-        digest(a.grid.as_ref().expect("g")),
-        digest_of_file::<Grid>(&d("grid.art"))
-    );
-    assert_eq!(
-        digest(a.quads.as_ref().expect("q")),
-        digest_of_file::<Quads>(&d("quads.art"))
-    );
+    same_payload(a.grid_cones.as_ref().expect("c"), &d("grid-cones.art"));
+    same_payload(a.grid_field.as_ref().expect("f"), &d("grid-field.art"));
+    same_payload(a.grid_param.as_ref().expect("p"), &d("grid-param.art"));
+    same_payload(a.grid.as_ref().expect("g"), &d("grid.art"));
+    same_payload(a.quads.as_ref().expect("q"), &d("quads.art"));
     let out = tmp.path().join("facade");
     incflat::stage::write_outputs(&p, &out).expect("write");
     same_bytes(&d("grid.obj"), &out.join("grid.obj"));
@@ -271,11 +257,7 @@ fn arrays_give_the_same_map_as_the_file() {
     assert_eq!(from_arrays.artifacts.mesh.source.format, "arrays");
     assert_eq!(from_arrays.faces, from_file.faces);
     assert_eq!(from_arrays.face_uvs, from_file.face_uvs);
-    assert!(from_arrays
-        .uvs
-        .iter()
-        .zip(&from_file.uvs)
-        .all(|(x, y)| x[0].to_bits() == y[0].to_bits() && x[1].to_bits() == y[1].to_bits()));
+    same_bits(&from_arrays.uvs, &from_file.uvs);
     assert_eq!(from_arrays.cones, from_file.cones);
 }
 
