@@ -33,6 +33,35 @@ pub struct Frame {
     pub area: f64,
     /// `1/2 cot` of the corner opposite edge `(i+1, i+2)`, for corner `i`.
     pub half_cot: [f64; 3],
+    /// `[c1, c2, b1, b2]` with `alpha = c1 d1 + c2 d2` and
+    /// `beta = b1 d1 + b2 d2` for the UV edges `d_j = u_j - u_0` (functions of
+    /// `x` alone, computed once: the inner loops of the minimization use them
+    /// per face per evaluation).
+    coef: [c64; 4],
+    /// `det = e1 conj(e2) - conj(e1) e2` of the frame edges `e_j = x_j - x_0`.
+    det: c64,
+}
+
+impl Frame {
+    /// A frame from its corners, area and half cotangents.
+    pub fn new(x: [c64; 3], area: f64, half_cot: [f64; 3]) -> Self {
+        let (e1, e2) = (x[1] - x[0], x[2] - x[0]);
+        let det = e1 * e2.conj() - e1.conj() * e2;
+        let coef = [e2.conj() / det, -e1.conj() / det, -e2 / det, e1 / det];
+        Self {
+            x,
+            area,
+            half_cot,
+            coef,
+            det,
+        }
+    }
+
+    /// `[c1, c2, b1, b2]`: `alpha = c1 d1 + c2 d2`, `beta = b1 d1 + b2 d2`
+    /// for the UV edges `d_j = u_j - u_0`.
+    pub fn coefficients(&self) -> [c64; 4] {
+        self.coef
+    }
 }
 
 /// The frames of all faces, from the mollified intrinsic metric: with the
@@ -60,11 +89,7 @@ pub fn frames(mesh: &ManifoldMesh, positions: &VertexData<[f64; 3]>) -> Result<F
                 let (p, q) = (x[(i + 1) % 3] - x[i], x[(i + 2) % 3] - x[i]);
                 half_cot[i] = 0.5 * (p.re * q.re + p.im * q.im) / twice_area;
             }
-            Ok(Frame {
-                x,
-                area: 0.5 * twice_area,
-                half_cot,
-            })
+            Ok(Frame::new(x, 0.5 * twice_area, half_cot))
         })
         .collect()
 }
@@ -173,7 +198,7 @@ pub(crate) fn cone_weighted_frames(
 pub fn jacobian(frame: &Frame, u: [c64; 3]) -> (c64, c64) {
     let (e1, e2) = (frame.x[1] - frame.x[0], frame.x[2] - frame.x[0]);
     let (d1, d2) = (u[1] - u[0], u[2] - u[0]);
-    let det = e1 * e2.conj() - e1.conj() * e2;
+    let det = frame.det;
     let alpha = (d1 * e2.conj() - d2 * e1.conj()) / det;
     let beta = (e1 * d2 - e2 * d1) / det;
     (alpha, beta)

@@ -12,23 +12,19 @@
 //!
 
 use faer::c64;
-use faer::linalg::solvers::SolveCore;
-use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
-use faer::{Col, Side};
 
 use incflat_mesh::{FaceData, ManifoldMesh, VertexData};
 
 use crate::energy::Frame;
+use crate::llt::{Factor, Symbolic};
 use crate::seamless::{SeamlessSpace, Unknown};
 use crate::ArapError;
 use discrete_geometry::vec3::{dot, sub};
 
 /// A Hermitian positive definite system, factorized once.
 pub struct System {
-    llt: Llt<usize, c64>,
-    /// The ordering and symbolic analysis (reference-counted, shared with `llt`).
-    symbolic: SymbolicLlt<usize>,
+    factor: Factor,
     n: usize,
 }
 
@@ -43,31 +39,23 @@ impl System {
     fn with_symbolic(
         n: usize,
         trip: &[Triplet<usize, usize, c64>],
-        symbolic: Option<&SymbolicLlt<usize>>,
+        symbolic: Option<&Symbolic>,
     ) -> Result<Self, ArapError> {
-        let fail = |e: String| ArapError::Factorization(e);
         let a = csc_from_triplets(n, trip)?;
         let symbolic = match symbolic {
             Some(s) => s.clone(),
-            None => SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?,
+            None => Symbolic::new(a.as_ref()).map_err(ArapError::Factorization)?,
         };
-        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
-            .map_err(|e| fail(format!("{e:?}")))?;
-        Ok(System { llt, symbolic, n })
+        let factor = Factor::new(symbolic, a.as_ref()).map_err(ArapError::Factorization)?;
+        Ok(System { factor, n })
     }
 
     /// Factorizes a Hermitian positive definite matrix given in full (both
     /// triangles; the lower one is read).
     pub fn from_matrix(a: &SparseColMat<usize, c64>) -> Result<Self, ArapError> {
-        let fail = |e: String| ArapError::Factorization(e);
-        let symbolic = SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
-        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
-            .map_err(|e| fail(format!("{e:?}")))?;
-        Ok(System {
-            llt,
-            symbolic,
-            n: a.nrows(),
-        })
+        let symbolic = Symbolic::new(a.as_ref()).map_err(ArapError::Factorization)?;
+        let factor = Factor::new(symbolic, a.as_ref()).map_err(ArapError::Factorization)?;
+        Ok(System { factor, n: a.nrows() })
     }
 
     /// The dimension.
@@ -77,18 +65,16 @@ impl System {
 
     /// `X = A^-1 B` for a block of right-hand sides, in place (`b` has `dim` rows).
     pub fn solve_block(&self, b: faer::MatMut<'_, c64>) {
-        self.llt.solve_in_place_with_conj(faer::Conj::No, b);
+        self.factor.solve_block(b);
     }
 
-    fn symbolic(&self) -> &SymbolicLlt<usize> {
-        &self.symbolic
+    fn symbolic(&self) -> &Symbolic {
+        self.factor.symbolic()
     }
 
     /// `x = A^-1 rhs`.
     pub fn solve(&self, rhs: &[c64]) -> Vec<c64> {
-        let mut x = Col::<c64>::from_fn(self.n, |i| rhs[i]);
-        self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mat_mut());
-        (0..self.n).map(|i| x[i]).collect()
+        self.factor.solve(rhs)
     }
 }
 

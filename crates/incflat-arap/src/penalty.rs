@@ -72,11 +72,8 @@ pub(crate) fn objective_parts(p: ArapProblem<'_>, x: &[c64], pen: Penalty, grad:
         let fr = &frames[f];
         let b = 3 * f.index();
         let w = [cw[b] as usize, cw[b + 1] as usize, cw[b + 2] as usize];
-        let (e1, e2) = (fr.x[1] - fr.x[0], fr.x[2] - fr.x[0]);
-        let det_e = e1 * e2.conj() - e1.conj() * e2;
         // alpha = c1 d1 + c2 d2, beta = b1 d1 + b2 d2 with d_j = u_j - u_0.
-        let (c1, c2) = (e2.conj() / det_e, -e1.conj() / det_e);
-        let (b1, b2) = (-e2 / det_e, e1 / det_e);
+        let [c1, c2, b1, b2] = fr.coefficients();
         let (d1, d2) = (uv[w[1]] - uv[w[0]], uv[w[2]] - uv[w[0]]);
         let alpha = c1 * d1 + c2 * d2;
         let beta = b1 * d1 + b2 * d2;

@@ -216,11 +216,7 @@ pub struct GridMap {
 /// `s^2`, the same cotangents.
 pub fn scaled_frames(f1: &FaceData<Frame>, s: f64) -> FaceData<Frame> {
     f1.iter()
-        .map(|f| Frame {
-            x: f.x.map(|z| z * s),
-            area: f.area * s * s,
-            half_cot: f.half_cot,
-        })
+        .map(|f| Frame::new(f.x.map(|z| z * s), f.area * s * s, f.half_cot))
         .collect()
 }
 
