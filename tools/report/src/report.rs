@@ -16,11 +16,32 @@ fn bad(msg: String) -> StageError {
 
 pub(crate) fn png(path: &Path, pix: Option<tiny_skia::Pixmap>) -> Result<Vec<u8>, StageError> {
     let pix = pix.ok_or_else(|| StageError::internal(anyhow::anyhow!("render of `{}` failed", path.display())))?;
-    let bytes = pix
-        .encode_png()
-        .map_err(|e| StageError::internal(e).context(format!("encoding `{}`", path.display())))?;
+    let bytes =
+        encode_png(&pix).map_err(|e| StageError::internal(e).context(format!("encoding `{}`", path.display())))?;
     incflat_stage::write_file(path, &bytes)?;
     Ok(bytes)
+}
+
+/// A pixmap as PNG bytes: what `Pixmap::encode_png` writes (straight RGBA,
+/// 8 bits), with png's fast deflate instead of its default level (on
+/// kitten's report, deflating at the default level was a fifth of the
+/// stage's time; the files grow by a few percent).
+fn encode_png(pix: &tiny_skia::Pixmap) -> Result<Vec<u8>, png::EncodingError> {
+    let mut rgba = Vec::with_capacity(pix.data().len());
+    for p in pix.pixels() {
+        let c = p.demultiply();
+        rgba.extend_from_slice(&[c.red(), c.green(), c.blue(), c.alpha()]);
+    }
+    let mut data = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut data, pix.width(), pix.height());
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::Fast);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&rgba)?;
+    }
+    Ok(data)
 }
 
 /// Renders a plotters chart into a temporary file next to `path`, then moves it
