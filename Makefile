@@ -36,10 +36,11 @@ CONES   ?=
 # ARAP_CONFIG=path replaces arap-global's config; a non-default one gets its own
 # folder suffix too.
 ARAP_CONFIG ?= config/arap-global.toml
-DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)$(if $(filter-out config/arap-global.toml,$(ARAP_CONFIG)),-$(basename $(notdir $(ARAP_CONFIG))),)
-# WELD=1 merges exactly duplicated vertex positions at import.
+# WELD=1 merges exactly duplicated vertex positions at import; the mesh then
+# differs, so such runs get a -weld folder suffix.
 WELD    ?=
-WELD_FLAG := $(if $(WELD),--weld,)
+WELD_FLAG := $(if $(strip $(WELD)),--weld,)
+DIR     := $(OUT)/$(NAME)$(if $(strip $(CONES)),-$(notdir $(CONES)),)$(if $(strip $(WELD)),-weld,)$(if $(filter-out config/arap-global.toml,$(ARAP_CONFIG)),-$(basename $(notdir $(ARAP_CONFIG))),)
 
 # GRID_ARGS: the grid density of `make grid`, --quads N or --edge H (mesh units);
 # by default max(4000, 400 per cone) quads. A non-default density gets its own

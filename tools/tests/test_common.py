@@ -99,6 +99,33 @@ LINE = ("arap-global: 85 iterations (converged, within 1% of the final energy af
         "2 branch points, min det J 4.48e-2; 20 cones, 513 seam edges, seam residual 1.8e-16")
 
 
+class WeldRunsGetTheirOwnFolder(unittest.TestCase):
+    """`make run WELD=1` after a plain run of the same mesh (and the other way
+    round) must not reuse the other's mesh.art: welding changes the mesh, so
+    the welded run lives in `<name>-weld/`."""
+
+    def test_plain_then_weld_then_plain(self):
+        mesh = common.REPO / "fixtures" / "meshes" / "dirty" / "duplicate_positions.obj"
+        with tempfile.TemporaryDirectory(prefix="incflat-weld-test-") as tmp:
+            out = Path(tmp)
+            make_run(mesh, out)
+            plain = out / "duplicate_positions" / "mesh.art"
+            before = plain.read_bytes()
+            make_run(mesh, out, "WELD=1")
+            welded = out / "duplicate_positions-weld" / "mesh.art"
+            self.assertTrue(welded.is_file(), "WELD=1 wrote no mesh.art in duplicate_positions-weld/")
+            self.assertNotEqual(welded.read_bytes(), before, "the welded mesh should differ from the plain one")
+            self.assertEqual(plain.read_bytes(), before, "WELD=1 overwrote the plain run's mesh.art")
+            self.assertTrue((out / "duplicate_positions-weld" / "param.obj").is_file())
+            # A plain run again has no stage to redo (its folder was never touched).
+            r = subprocess.run(["make", "--no-print-directory", "-n", *common.prebuilt_make_args(BIN), "run",
+                                f"MESH={mesh}", f"OUT={out}"], cwd=common.REPO, capture_output=True, text=True,
+                               env=common.child_env(), timeout=600)
+            self.assertEqual(r.returncode, 0, r.stderr)
+            self.assertNotIn("mesh-io import", r.stdout, f"make -n run would redo the import:\n{r.stdout}")
+            self.assertNotIn("arap-global", r.stdout, f"make -n run would redo arap-global:\n{r.stdout}")
+
+
 class ArapSummaryParser(unittest.TestCase):
     def test_fields(self):
         p = common.parse_arap_summary("cross-field: 1 seam edges\n" + LINE + "\nmesh-io: wrote x\n")
