@@ -227,13 +227,18 @@ fn rust_sources(dir: &std::path::Path) -> Vec<PathBuf> {
     out
 }
 
-/// Results must not depend on the thread count: nothing in the workspace
-/// spawns threads and no thread pool is linked (faer without its `rayon`
-/// feature runs every factorization and solve on the calling thread). A
-/// dependency that brings a thread pool in fails here; it would need a
+/// Results must not depend on the thread count. Threads come only from
+/// `incflat_stage::par` (coarse independent jobs, such as the report's
+/// pictures, each computed by the same code whichever thread runs it;
+/// `tools/tests/test_common.py`'s `ThreadCountDoesNotChangeOutputs` compares
+/// a run on 1 and 2 threads byte for byte), and no thread pool is linked
+/// (faer without its `rayon` feature runs every factorization and solve on
+/// the calling thread; with it, kitten's flattening was slower, not faster).
+/// A dependency that brings a thread pool in fails here; it would need a
 /// determinism check across thread counts first.
 #[test]
 fn no_thread_pool_is_linked_and_no_stage_spawns_threads() {
+    const PAR: &str = "crates/incflat-stage/src/par.rs";
     let lock = std::fs::read_to_string(root().join("Cargo.lock")).unwrap();
     for pool in ["rayon", "rayon-core", "crossbeam-deque", "threadpool"] {
         assert!(
@@ -251,11 +256,11 @@ fn no_thread_pool_is_linked_and_no_stage_spawns_threads() {
                     let p = f.unwrap().path();
                     if p.is_dir() {
                         stack.push(p);
-                    } else if p.extension().is_some_and(|x| x == "rs") {
+                    } else if p.extension().is_some_and(|x| x == "rs") && !p.ends_with(PAR) {
                         let text = std::fs::read_to_string(&p).unwrap();
                         assert!(
                             !text.contains("thread::spawn") && !text.contains("thread::scope"),
-                            "{} spawns threads",
+                            "{} spawns threads: use incflat_stage::par (results independent of the thread count)",
                             p.display()
                         );
                     }

@@ -10,6 +10,7 @@ parses, field by field, to what `incflat-inspect --json param.art` says.
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 import shutil
@@ -124,6 +125,45 @@ class WeldRunsGetTheirOwnFolder(unittest.TestCase):
             self.assertEqual(r.returncode, 0, r.stderr)
             self.assertNotIn("mesh-io import", r.stdout, f"make -n run would redo the import:\n{r.stdout}")
             self.assertNotIn("arap-global", r.stdout, f"make -n run would redo arap-global:\n{r.stdout}")
+
+
+def without_timings(x):
+    """x without the timing fields of cone-flatten's stats (they differ between any two runs)."""
+    if isinstance(x, dict):
+        return {k: without_timings(v) for k, v in x.items()
+                if k not in {"seconds", "step_seconds", "t_factor", "t_solve", "t_update"}}
+    if isinstance(x, list):
+        return [without_timings(v) for v in x]
+    return x
+
+
+class ThreadCountDoesNotChangeOutputs(unittest.TestCase):
+    """`make run` on the default mesh with INCFLAT_THREADS=1 and =2 (threads
+    come only from incflat_stage::par: the report's pictures) writes the same
+    bytes in every file, timings in candidates.stats.json aside."""
+
+    def test_one_and_two_threads(self):
+        mesh = common.REPO / "fixtures" / "meshes" / "genus2_blob.obj"
+        with tempfile.TemporaryDirectory(prefix="incflat-threads-test-") as tmp:
+            outs = {}
+            for t in ("1", "2"):
+                out = Path(tmp) / f"t{t}"
+                env = dict(common.child_env(), INCFLAT_THREADS=t)
+                r = subprocess.run(["make", "--no-print-directory", *common.prebuilt_make_args(BIN), "run",
+                                    f"MESH={mesh}", f"OUT={out}"], cwd=common.REPO, capture_output=True, text=True,
+                                   env=env, timeout=600)
+                self.assertEqual(r.returncode, 0, f"make run with {t} thread(s):\n{r.stdout}\n{r.stderr}")
+                outs[t] = out / "genus2_blob"
+            files = sorted(p.relative_to(outs["1"]) for p in outs["1"].rglob("*") if p.is_file())
+            self.assertIn(Path("report/index.html"), files)
+            self.assertGreaterEqual(len([f for f in files if f.suffix == ".png"]), 9)
+            self.assertEqual(files, sorted(p.relative_to(outs["2"]) for p in outs["2"].rglob("*") if p.is_file()))
+            for f in files:
+                a, b = (outs["1"] / f).read_bytes(), (outs["2"] / f).read_bytes()
+                if f.name == "candidates.stats.json":
+                    self.assertEqual(without_timings(json.loads(a)), without_timings(json.loads(b)), str(f))
+                else:
+                    self.assertEqual(a, b, f"{f} differs between 1 and 2 threads")
 
 
 class ArapSummaryParser(unittest.TestCase):

@@ -25,6 +25,7 @@
 //! run leaves no partial artifact.
 
 mod density;
+pub mod par;
 mod progress;
 mod run;
 

@@ -155,58 +155,70 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
     let uv_extent = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-300);
     let checks_per_unit = 40.0 / uv_extent;
     let heat: Vec<[u8; 3]> = p.distortion.iter().map(|&d| render::heat(d, 0.5)).collect();
-    let mut images: Vec<(String, String, Vec<u8>)> = Vec::new();
-    for view in &VIEWS {
-        let name = format!("checker_{}.png", view.name);
-        let bytes = png(
-            &args.out_dir.join(&name),
-            render::render(&scene, view, &Fill::Checker, size, checks_per_unit),
-        )?;
-        images.push((
-            name,
-            format!("checkerboard, {} view (cones: red k > 0, blue k < 0)", view.name),
-            bytes,
-        ));
-    }
-    for view in &VIEWS {
-        let name = format!("distortion_{}.png", view.name);
-        let bytes = png(
-            &args.out_dir.join(&name),
-            render::render(&scene, view, &Fill::PerFace(&heat), size, checks_per_unit),
-        )?;
-        images.push((
-            name,
-            format!("distortion 0 (blue) to 0.5 (red), {} view", view.name),
-            bytes,
-        ));
-    }
     let (seams, boundary) = cut_edges(&loaded.mesh, &p.corner_uv);
-    let bytes = png(
-        &args.out_dir.join("uv.png"),
-        render::uv_layout(&corner_uv, &heat, &seams, &boundary, 2 * size),
-    )?;
-    images.push((
-        "uv.png".into(),
-        "UV layout coloured by distortion; seams red, mesh boundary black".into(),
-        bytes,
-    ));
-    let bytes = chart(&args.out_dir.join("histogram.png"), |path| {
-        plots::histogram(path, &p.distortion)
-    })?;
-    images.push((
-        "histogram.png".into(),
-        "distortion histogram (paper figure 17)".into(),
-        bytes,
-    ));
     let panels = crate::history::history_panels(cand.as_ref().map(|c| &c.payload), k, p);
-    let bytes = chart(&args.out_dir.join("history.png"), |path| {
-        plots::history(path, "step", &panels)
-    })?;
-    images.push((
-        "history.png".into(),
-        "flattening, rounding and ARAP history".into(),
-        bytes,
-    ));
+    // The pictures are independent: rendered on up to INCFLAT_THREADS threads
+    // (incflat_stage::par), each by the same code whichever thread runs it,
+    // and listed in this order.
+    let mut jobs: Vec<Picture> = VIEWS.iter().map(Picture::Checker).collect();
+    jobs.extend(VIEWS.iter().map(Picture::Distortion));
+    jobs.extend([Picture::Uv, Picture::Histogram, Picture::History]);
+    let draw = |job: &Picture| -> Result<(String, String, Vec<u8>), StageError> {
+        match *job {
+            Picture::Checker(view) => {
+                let name = format!("checker_{}.png", view.name);
+                let bytes = png(
+                    &args.out_dir.join(&name),
+                    render::render(&scene, view, &Fill::Checker, size, checks_per_unit),
+                )?;
+                let caption = format!("checkerboard, {} view (cones: red k > 0, blue k < 0)", view.name);
+                Ok((name, caption, bytes))
+            }
+            Picture::Distortion(view) => {
+                let name = format!("distortion_{}.png", view.name);
+                let bytes = png(
+                    &args.out_dir.join(&name),
+                    render::render(&scene, view, &Fill::PerFace(&heat), size, checks_per_unit),
+                )?;
+                Ok((
+                    name,
+                    format!("distortion 0 (blue) to 0.5 (red), {} view", view.name),
+                    bytes,
+                ))
+            }
+            Picture::Uv => {
+                let bytes = png(
+                    &args.out_dir.join("uv.png"),
+                    render::uv_layout(&corner_uv, &heat, &seams, &boundary, 2 * size),
+                )?;
+                let caption = "UV layout coloured by distortion; seams red, mesh boundary black";
+                Ok(("uv.png".into(), caption.into(), bytes))
+            }
+            Picture::Histogram => {
+                let bytes = chart(&args.out_dir.join("histogram.png"), |path| {
+                    plots::histogram(path, &p.distortion)
+                })?;
+                Ok((
+                    "histogram.png".into(),
+                    "distortion histogram (paper figure 17)".into(),
+                    bytes,
+                ))
+            }
+            Picture::History => {
+                let bytes = chart(&args.out_dir.join("history.png"), |path| {
+                    plots::history(path, "step", &panels)
+                })?;
+                Ok((
+                    "history.png".into(),
+                    "flattening, rounding and ARAP history".into(),
+                    bytes,
+                ))
+            }
+        }
+    };
+    let mut images = incflat_stage::par::map(&jobs, draw)
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()?;
     let mut extra_rows = Vec::new();
     if let Some(g) = &grid {
         let grid_cones: Vec<(u32, i32)> = g.cones.iter().map(|c| (c.vertex, c.k)).collect();
@@ -229,6 +241,15 @@ pub(crate) fn report(args: &Files<'_>, size: u32) -> Result<(), StageError> {
     incflat_stage::write_file(&index, html.as_bytes())?;
     note(&format!("incflat-report: wrote {}", index.display()));
     Ok(())
+}
+
+/// One picture of the report's main section.
+enum Picture {
+    Checker(&'static render::View),
+    Distortion(&'static render::View),
+    Uv,
+    Histogram,
+    History,
 }
 
 fn nf_of(m: &Mesh) -> usize {
