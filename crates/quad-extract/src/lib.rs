@@ -32,6 +32,11 @@
 //! barycentric coordinates it lies at, and its 3D position is interpolated
 //! there.
 //!
+//! 5. **Relax** ([`relax`]): an irregular vertex whose quads have a nearly
+//!    straight or reflex corner (sine below [`relax::MIN_CORNER_SINE`]) moves
+//!    towards the centroid of its neighbours, on the input surface (its
+//!    source is the new point); every other vertex stays at its grid point.
+//!
 //! # Distortion (the paper's Fig. 11)
 //! A quad as the bilinear map of the unit square onto its corners `x_0..x_3`:
 //! at the centre, `J = [(x_1 - x_0 + x_2 - x_3) / 2, (x_3 - x_0 + x_2 - x_1) / 2] / h`
@@ -40,6 +45,7 @@
 //! singular values.
 
 pub mod fixed;
+pub mod relax;
 pub mod stage;
 pub mod trace;
 
@@ -110,6 +116,8 @@ pub struct QuadMesh {
     pub bits: u32,
     /// Grid edges.
     pub n_edges: usize,
+    /// Irregular vertices moved off their cone by [`relax::relax_irregular`].
+    pub relaxed: usize,
 }
 
 /// Extracts the quad mesh of an integer-grid map of a closed mesh.
@@ -273,6 +281,7 @@ pub fn extract(
         pos.push(x);
         sources.push(src);
     }
+    let relaxed = relax::relax_irregular(mesh, positions, &mut pos, &mut sources, &quads, &irregular);
     let distortion = quads.iter().map(|q| quad_distortion(&pos, q, edge_length)).collect();
     Ok(QuadMesh {
         positions: pos,
@@ -283,6 +292,7 @@ pub fn extract(
         irregular,
         bits: fm.bits,
         n_edges,
+        relaxed,
     })
 }
 

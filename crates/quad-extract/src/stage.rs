@@ -94,8 +94,8 @@ pub fn compute(
     val.sort_unstable();
     let count = |v: u32| val.iter().filter(|&&x| x == v).count();
     note(&format!(
-        "quad-extract: {} quads ({:.0} requested), {} vertices, {} irregular (valence 3: {}, 5: {}, other: {}) = the cones; \
-         distortion mean {:.4}, p95 {:.4}",
+        "quad-extract: {} quads ({:.0} requested), {} vertices, {} irregular (valence 3: {}, 5: {}, other: {}) = the cones, \
+         {} relaxed; distortion mean {:.4}, p95 {:.4}",
         q.quads.len(),
         g.requested_quads,
         q.positions.len(),
@@ -103,6 +103,7 @@ pub fn compute(
         count(3),
         count(5),
         val.len() - count(3) - count(5),
+        q.relaxed,
         mean,
         p95
     ));
