@@ -12,19 +12,23 @@
 //!
 
 use faer::c64;
+use faer::linalg::solvers::SolveCore;
+use faer::sparse::linalg::solvers::{Llt, SymbolicLlt};
 use faer::sparse::{SparseColMat, Triplet};
+use faer::{Col, Side};
 
 use incflat_mesh::{FaceData, ManifoldMesh, VertexData};
 
 use crate::energy::Frame;
-use crate::llt::{Factor, Symbolic};
 use crate::seamless::{SeamlessSpace, Unknown};
 use crate::ArapError;
 use discrete_geometry::vec3::{dot, sub};
 
 /// A Hermitian positive definite system, factorized once.
 pub struct System {
-    factor: Factor,
+    llt: Llt<usize, c64>,
+    /// The ordering and symbolic analysis (reference-counted, shared with `llt`).
+    symbolic: SymbolicLlt<usize>,
     n: usize,
 }
 
@@ -39,23 +43,31 @@ impl System {
     fn with_symbolic(
         n: usize,
         trip: &[Triplet<usize, usize, c64>],
-        symbolic: Option<&Symbolic>,
+        symbolic: Option<&SymbolicLlt<usize>>,
     ) -> Result<Self, ArapError> {
+        let fail = |e: String| ArapError::Factorization(e);
         let a = csc_from_triplets(n, trip)?;
         let symbolic = match symbolic {
             Some(s) => s.clone(),
-            None => Symbolic::new(a.as_ref()).map_err(ArapError::Factorization)?,
+            None => SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?,
         };
-        let factor = Factor::new(symbolic, a.as_ref()).map_err(ArapError::Factorization)?;
-        Ok(System { factor, n })
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
+            .map_err(|e| fail(format!("{e:?}")))?;
+        Ok(System { llt, symbolic, n })
     }
 
     /// Factorizes a Hermitian positive definite matrix given in full (both
     /// triangles; the lower one is read).
     pub fn from_matrix(a: &SparseColMat<usize, c64>) -> Result<Self, ArapError> {
-        let symbolic = Symbolic::new(a.as_ref()).map_err(ArapError::Factorization)?;
-        let factor = Factor::new(symbolic, a.as_ref()).map_err(ArapError::Factorization)?;
-        Ok(System { factor, n: a.nrows() })
+        let fail = |e: String| ArapError::Factorization(e);
+        let symbolic = SymbolicLlt::try_new(a.symbolic(), Side::Lower).map_err(|e| fail(format!("{e:?}")))?;
+        let llt = Llt::try_new_with_symbolic(symbolic.clone(), a.as_ref(), Side::Lower)
+            .map_err(|e| fail(format!("{e:?}")))?;
+        Ok(System {
+            llt,
+            symbolic,
+            n: a.nrows(),
+        })
     }
 
     /// The dimension.
@@ -65,16 +77,18 @@ impl System {
 
     /// `X = A^-1 B` for a block of right-hand sides, in place (`b` has `dim` rows).
     pub fn solve_block(&self, b: faer::MatMut<'_, c64>) {
-        self.factor.solve_block(b);
+        self.llt.solve_in_place_with_conj(faer::Conj::No, b);
     }
 
-    fn symbolic(&self) -> &Symbolic {
-        self.factor.symbolic()
+    fn symbolic(&self) -> &SymbolicLlt<usize> {
+        &self.symbolic
     }
 
     /// `x = A^-1 rhs`.
     pub fn solve(&self, rhs: &[c64]) -> Vec<c64> {
-        self.factor.solve(rhs)
+        let mut x = Col::<c64>::from_fn(self.n, |i| rhs[i]);
+        self.llt.solve_in_place_with_conj(faer::Conj::No, x.as_mat_mut());
+        (0..self.n).map(|i| x[i]).collect()
     }
 }
 

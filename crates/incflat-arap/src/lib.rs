@@ -28,7 +28,6 @@ pub mod energy;
 pub mod global;
 pub mod layout;
 pub mod lbfgs;
-pub mod llt;
 pub mod metrics;
 pub mod penalty;
 pub mod repair;
