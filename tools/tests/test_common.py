@@ -118,8 +118,10 @@ class WeldRunsGetTheirOwnFolder(unittest.TestCase):
             self.assertNotEqual(welded.read_bytes(), before, "the welded mesh should differ from the plain one")
             self.assertEqual(plain.read_bytes(), before, "WELD=1 overwrote the plain run's mesh.art")
             self.assertTrue((out / "duplicate_positions-weld" / "param.obj").is_file())
-            # A plain run again has no stage to redo (its folder was never touched).
-            r = subprocess.run(["make", "--no-print-directory", "-n", *common.prebuilt_make_args(BIN), "run",
+            # A plain run again has no stage to redo (its folder was never touched);
+            # `-o build` so that make's always-run build step does not mark every
+            # binary, and so every artifact, as stale.
+            r = subprocess.run(["make", "--no-print-directory", "-n", *common.prebuilt_make_args(BIN_DIR), "run",
                                 f"MESH={mesh}", f"OUT={out}"], cwd=common.REPO, capture_output=True, text=True,
                                env=common.child_env(), timeout=600)
             self.assertEqual(r.returncode, 0, r.stderr)
