@@ -25,7 +25,7 @@ pub(crate) fn png(path: &Path, pix: Option<tiny_skia::Pixmap>) -> Result<Vec<u8>
 /// A pixmap as PNG bytes: what `Pixmap::encode_png` writes (straight RGBA,
 /// 8 bits), with png's fast deflate instead of its default level (on
 /// kitten's report, deflating at the default level was a fifth of the
-/// stage's time; the files grow by a few percent).
+/// stage's time; the files grow by about a tenth).
 fn encode_png(pix: &tiny_skia::Pixmap) -> Result<Vec<u8>, png::EncodingError> {
     let mut rgba = Vec::with_capacity(pix.data().len());
     for p in pix.pixels() {
