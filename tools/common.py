@@ -64,6 +64,19 @@ def read_json(path: Path):
         return None
 
 
+# Fields of cone-flatten's stats that are timings: they differ between any two runs.
+TIMING_KEYS = frozenset({"seconds", "step_seconds", "t_factor", "t_solve", "t_update"})
+
+
+def without_timings(x):
+    """A parsed JSON value without its TIMING_KEYS fields (recursively)."""
+    if isinstance(x, dict):
+        return {k: without_timings(v) for k, v in x.items() if k not in TIMING_KEYS}
+    if isinstance(x, list):
+        return [without_timings(v) for v in x]
+    return x
+
+
 # --- processes ------------------------------------------------------------------------------------------------
 # What a parent make passes down to a nested make: `make compare MESH=x` must not
 # leak MESH=x (or -s, -n, -j) into the tool's own `make run MESH=...`.

@@ -28,11 +28,12 @@ BIN = os.environ.get("INCFLAT_BIN") or None
 BIN_DIR = Path(BIN).resolve() if BIN else common.REPO / "target" / "release"
 
 
-def make_run(mesh: Path, out: Path, *extra: str) -> str:
-    """`make run` (with -o build BIN=$INCFLAT_BIN when set): make's merged stdout and stderr."""
+def make_run(mesh: Path, out: Path, *extra: str, env: dict | None = None) -> str:
+    """`make run` (with -o build BIN=$INCFLAT_BIN when set) with `env` added to
+    the child environment: make's merged stdout and stderr."""
     r = subprocess.run(["make", "--no-print-directory", *common.prebuilt_make_args(BIN), "run", f"MESH={mesh}",
                         f"OUT={out}", *extra], cwd=common.REPO, capture_output=True, text=True,
-                       env=common.child_env(), timeout=600)
+                       env=common.child_env(**(env or {})), timeout=600)
     if r.returncode != 0:
         raise AssertionError(f"make run MESH={mesh} failed (exit {r.returncode}):\n{r.stdout}\n{r.stderr}")
     return r.stdout + "\n" + r.stderr
@@ -129,16 +130,6 @@ class WeldRunsGetTheirOwnFolder(unittest.TestCase):
             self.assertNotIn("arap-global", r.stdout, f"make -n run would redo arap-global:\n{r.stdout}")
 
 
-def without_timings(x):
-    """x without the timing fields of cone-flatten's stats (they differ between any two runs)."""
-    if isinstance(x, dict):
-        return {k: without_timings(v) for k, v in x.items()
-                if k not in {"seconds", "step_seconds", "t_factor", "t_solve", "t_update"}}
-    if isinstance(x, list):
-        return [without_timings(v) for v in x]
-    return x
-
-
 class ThreadCountDoesNotChangeOutputs(unittest.TestCase):
     """`make run` on the default mesh with INCFLAT_THREADS=1 and =2 (threads
     come only from incflat_stage::par: the report's pictures) writes the same
@@ -150,11 +141,7 @@ class ThreadCountDoesNotChangeOutputs(unittest.TestCase):
             outs = {}
             for t in ("1", "2"):
                 out = Path(tmp) / f"t{t}"
-                env = dict(common.child_env(), INCFLAT_THREADS=t)
-                r = subprocess.run(["make", "--no-print-directory", *common.prebuilt_make_args(BIN), "run",
-                                    f"MESH={mesh}", f"OUT={out}"], cwd=common.REPO, capture_output=True, text=True,
-                                   env=env, timeout=600)
-                self.assertEqual(r.returncode, 0, f"make run with {t} thread(s):\n{r.stdout}\n{r.stderr}")
+                make_run(mesh, out, env={"INCFLAT_THREADS": t})
                 outs[t] = out / "genus2_blob"
             files = sorted(p.relative_to(outs["1"]) for p in outs["1"].rglob("*") if p.is_file())
             self.assertIn(Path("report/index.html"), files)
@@ -163,7 +150,7 @@ class ThreadCountDoesNotChangeOutputs(unittest.TestCase):
             for f in files:
                 a, b = (outs["1"] / f).read_bytes(), (outs["2"] / f).read_bytes()
                 if f.name == "candidates.stats.json":
-                    self.assertEqual(without_timings(json.loads(a)), without_timings(json.loads(b)), str(f))
+                    self.assertEqual(common.without_timings(json.loads(a)), common.without_timings(json.loads(b)), str(f))
                 else:
                     self.assertEqual(a, b, f"{f} differs between 1 and 2 threads")
 

@@ -38,20 +38,11 @@ MESHES = {"torus": "fixtures/meshes/torus.obj", "cube": "fixtures/meshes/cube.ob
 FACES = {"torus": 576, "cube": 192, "annulus": 256}
 ARTIFACTS = ["mesh.art", "geometry.art", "candidates.art", "cones.art", "field.art", "param.art", "param.obj",
              "param.glb", "repair.json"]
-TIMING_KEYS = {"seconds", "step_seconds", "t_factor", "t_solve", "t_update"}
 
 
 def find_snakemake() -> str | None:
     exe = os.environ.get("SNAKEMAKE") or shutil.which("snakemake")
     return exe if exe and (shutil.which(exe) or Path(exe).is_file()) else None
-
-
-def without_timings(x):
-    if isinstance(x, dict):
-        return {k: without_timings(v) for k, v in x.items() if k not in TIMING_KEYS}
-    if isinstance(x, list):
-        return [without_timings(v) for v in x]
-    return x
 
 
 def run(argv, what: str, timeout: float = 600) -> str:
@@ -100,7 +91,7 @@ class WorkflowMatchesMakeRun(unittest.TestCase):
                     self.assertTrue(a.read_bytes() == b.read_bytes(), f"{a} differs from make run's {b}")
             with self.subTest(mesh=name, artifact="candidates.stats.json"):
                 a, b = (json.loads((o / name / "candidates.stats.json").read_text()) for o in (self.sm_out, self.mk_out))
-                self.assertEqual(without_timings(a), without_timings(b))
+                self.assertEqual(common.without_timings(a), common.without_timings(b))
 
     def test_readme_documents_the_command_tested_here(self):
         readme = (common.REPO / "README.md").read_text()

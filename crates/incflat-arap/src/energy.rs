@@ -27,7 +27,9 @@ use crate::ArapError;
 /// One triangle in its own frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Frame {
-    /// Corner positions `x0 = 0, x1 (real), x2`.
+    /// Corner positions `x0 = 0, x1 (real), x2`. Read-only in practice: the
+    /// coefficients below are derived from them by [`Frame::new`], so a frame
+    /// with other corners is a new `Frame::new` (as `scaled_frames` does).
     pub x: [c64; 3],
     /// Area.
     pub area: f64,

@@ -42,7 +42,7 @@ pub fn map<T: Sync, R: Send>(items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> 
     map_with(threads(), items, f)
 }
 
-/// [`map`] on exactly `threads` threads at most (tests compare counts).
+/// [`map`] on at most `threads` threads (tests compare thread counts).
 pub fn map_with<T: Sync, R: Send>(threads: usize, items: &[T], f: impl Fn(&T) -> R + Sync) -> Vec<R> {
     let workers = threads.min(items.len());
     if workers <= 1 {

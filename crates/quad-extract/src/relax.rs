@@ -20,8 +20,9 @@
 //! other irregular vertex `i` (in order): the target is the centroid `c`
 //! of its edge neighbours; the candidates are `c`, then halfway and a quarter
 //! of the way from the current position towards it, each projected onto the
-//! input surface (the closest point on the triangles near the cone, searched
-//! outwards from the cone's triangles up to the neighbours' distance). The
+//! input surface (the closest point on the triangles near the cone: searched
+//! outwards from the cone's triangles over those with a corner within 1.5
+//! times the farthest neighbour's distance). The
 //! first candidate whose projection raises the smallest signed corner sine of
 //! the quads around `i` (the evaluator's scaled Jacobian, against the summed
 //! normal of those quads) replaces the position, and its triangle and
@@ -36,6 +37,7 @@
 
 use std::collections::{BTreeSet, VecDeque};
 
+use discrete_geometry::vec3::{add, cross, dot, norm, scale, sub};
 use incflat_mesh::{FaceId, Idx, ManifoldMesh, VertexData};
 
 use crate::{Irregular, Source};
@@ -311,29 +313,6 @@ fn source_at(mesh: &ManifoldMesh, f: FaceId, bary: [f64; 3]) -> Source {
         face: f,
         bary,
     }
-}
-
-fn add(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
-}
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
 }
 
 #[cfg(test)]
